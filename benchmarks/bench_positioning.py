@@ -1,14 +1,27 @@
 """Benchmark of the positioning kernels (not a test; results -> BENCHMARKS.md).
 
-    python benchmarks/bench_positioning.py [--repeats 30] [--skip-256]
+    python benchmarks/bench_positioning.py [--repeats 30] [--skip-256] [--radius-km 30000]
 
 1. Nside 16 U-error map (3072 users, R = 30 000 km, t = 19 h, Galileo
    2, 5, 20, 23): XT on the nominal world lines + TX on the real perturbed
    world lines (case all, integrated once before timing by
    RealSolvers().build_worldlines), the paper's direction.
-2. Per user: our double-double XT+TX against a vectorised numpy float64
-   Bancroft solver given the same emission events (it does no XT at all),
-   and the accuracy of both against the true events.
+2. Per user, on the same 3072 events: three comparisons, each timed (best
+   wall and mean CPU, per user) and checked against the true events (the
+   largest error of the four components, over users with |J| > 1e-3):
+   a. XT+TX on both sides: our double-double XT on the nominal world lines
+      + TX (``dd_xt_tx_*``, ``dd_max_error_*``) against an independent
+      vectorised numpy float64 XT (a fixed number of Newton steps on the
+      nominal circles, all (user, satellite) pairs at once) + the float64
+      Bancroft solver (``numpy_xt_tx_*``);
+   b. TX only on both sides, from the emission events of our XT: our
+      double-double TX from those events (``dd_tx_only_*``) against the
+      Bancroft solver on the same events rounded to float64
+      (``numpy_bancroft_*``, ``f64_*``);
+   c. the older, unequal pairing, kept for continuity: our XT+TX against
+      the Bancroft solver alone (``dd_xt_tx_per_user_us`` against
+      ``numpy_bancroft_tx_only_per_user_us``), which credits numpy with no
+      XT at all.
 3. Nside 256 map (786 432 users): wall time and peak resident memory,
    measured in a child process so that the figure is that run's alone.
 """
@@ -29,12 +42,20 @@ import numpy as np
 
 from rps_rs import _core
 from rps_rs.emission import emission_coordinates
-from rps_rs.location import locate
+from rps_rs.location import locate, locate_events
 from rps_rs.solvers import RealSolvers
 from rps_rs.uerrors import u_errors
 
 C = 299_792_458.0
+GM_EARTH_M3_S2 = 3.986004418e14
 SATS = [2, 5, 20, 23]
+# Newton steps of the numpy XT (light time s = t - t_A from s = 0). Measured
+# at t = 19 h, users at R_earth, 15 000, 30 000 and 50 000 km: after 1 step s
+# is off by up to 0.6 to 12 mm, after 2 by <= 5e-8 m (the float64 rounding of
+# the phase), and a 3rd step changes no bit of any emission event. The
+# light-cone residual |t - t_A - |xvec - x_A|| of the events is then 1.95 mm,
+# half an ulp of t_A ~ 2e13 m: the float64 floor.
+NEWTON_STEPS = 2
 
 
 def paper_users(nside: int, radius_m: float = 3e7, hours: float = 19.0) -> np.ndarray:
@@ -79,6 +100,70 @@ def bancroft_f64(g: np.ndarray, reference: np.ndarray) -> np.ndarray:
     return x[np.arange(len(x)), d.argmin(axis=1)]
 
 
+class CirclesF64:
+    """The preset's nominal (retrograde) circles of ``sats`` in float64,
+    recomputed from the preset as rust/src/nominal.rs does (Galileo Walker
+    56:27/3/1: p = (A-1) // 9, k = (A-1) % 9, psi = 120 deg p,
+    a0 = 40 deg k + 360/27 deg p, Theta = 56 deg, R = 29 600 318 m):
+    x(a) = R (cos a e1 + sin a e2) with a = a0 - Omega gamma tau
+    = a0 - Omega t (t = gamma tau). Arrays along the satellite axis."""
+
+    def __init__(self, sats, radius_m: float = 29_600_318.0):
+        i = np.asarray(sats) - 1
+        p, k = i // 9, i % 9
+        theta, psi = np.deg2rad(56.0), np.deg2rad(120.0 * p)
+        self.a0 = np.deg2rad(40.0 * k + 360.0 / 27.0 * p)
+        self.radius_m = radius_m
+        self.omega_per_m = np.sqrt(GM_EARTH_M3_S2 / C**2 / radius_m**3)  # per metre of coordinate time
+        zero = np.zeros_like(psi)
+        self.e1 = np.stack([np.cos(psi), -np.sin(psi), zero], axis=-1)
+        self.e2 = np.stack([np.sin(psi) * np.cos(theta), np.cos(psi) * np.cos(theta), zero - np.sin(theta)], axis=-1)
+
+    def position(self, a):
+        """x_A and dx_A/da at phases a (N, 4): two (N, 4, 3) arrays, metres."""
+        s, c = np.sin(a)[..., None], np.cos(a)[..., None]
+        return self.radius_m * (c * self.e1 + s * self.e2), self.radius_m * (c * self.e2 - s * self.e1)
+
+
+def xt_f64(x: np.ndarray, wl: CirclesF64, steps: int = NEWTON_STEPS) -> np.ndarray:
+    """Vectorised float64 XT: for events x (N, 4) the emission events
+    (N, 4, 4) on the circles ``wl`` (satellite along axis 1).
+
+    ``steps`` Newton steps on t - t_A(tau) = |xvec - x_A(tau)| for all (user,
+    satellite) pairs at once, from the emission at the user's time. The
+    unknown is the light time s = t - t_A = t - gamma tau (~1e7 m, so held to
+    ~1e-8 m): the phase is a = (a0 - Omega t) + Omega s and the only rounding
+    of an absolute time is the final t_A = t - s."""
+    t, xv = x[:, None, 0], x[:, None, 1:]
+    a_t = wl.a0 - wl.omega_per_m * t  # phase at the user's time, (N, 4)
+    s = np.zeros_like(a_t)
+    for _ in range(steps):
+        pos, dpos = wl.position(a_t + wl.omega_per_m * s)
+        d = xv - pos
+        r = np.sqrt(np.einsum("nak,nak->na", d, d))
+        # f(s) = s - |d(s)|, f'(s) = 1 + Omega d . dx_A/da / |d|
+        s = s - (s - r) / (1.0 + wl.omega_per_m * np.einsum("nak,nak->na", d, dpos) / r)
+    g = np.empty(s.shape + (4,))
+    g[..., 0] = t - s
+    g[..., 1:] = wl.position(a_t + wl.omega_per_m * s)[0]
+    return g
+
+
+def light_cone_residual_m(x: np.ndarray, g: np.ndarray) -> float:
+    """Largest |t - t_A - |xvec - x_A||, metres, over users and satellites."""
+    return float(np.abs((x[:, None, 0] - g[..., 0]) - np.linalg.norm(x[:, None, 1:] - g[..., 1:], axis=2)).max())
+
+
+def error_f64_m(x: np.ndarray, ev: np.ndarray) -> np.ndarray:
+    """(N,) largest |component| of float64 events x (N, 4) minus the DD truth ev (N, 4, 2), metres."""
+    return np.abs((x - ev[..., 0]) - ev[..., 1]).max(axis=1)
+
+
+def error_dd_m(e: np.ndarray, ev: np.ndarray) -> np.ndarray:
+    """(N,) the same for DD events e (N, 4, 2)."""
+    return np.abs((e[..., 0] - ev[..., 0]) + (e[..., 1] - ev[..., 1])).max(axis=1)
+
+
 def timed(f, repeats):
     """(result, best wall s, median wall s, mean CPU s over all threads)."""
     ts = []
@@ -104,21 +189,29 @@ def nside16(repeats: int, radius_m: float) -> dict:
     u_errors(ev, nominal, other)  # warm up
     u, best, med, cpu = timed(lambda: u_errors(ev, nominal, other), repeats)
 
-    # per-user comparison: ours (XT + TX, DD) vs numpy Bancroft (TX only, f64)
+    # a. XT+TX: ours (DD) vs numpy XT + Bancroft (f64), from the same user events
     def ours():
         xt = emission_coordinates(ev, nominal)
         return locate(xt.tau, nominal, choose="nearest", reference=ev)
     loc, ours_best, _, ours_cpu = timed(ours, repeats)
+    truth64 = ev[..., 0] + ev[..., 1]
+    circles = CirclesF64(SATS)
+    xnp, npxt_best, _, npxt_cpu = timed(lambda: bancroft_f64(xt_f64(truth64, circles), truth64), repeats)
+    g_np = xt_f64(truth64, circles)
+    # b. TX only, both on the emission events of our XT
     xt = emission_coordinates(ev, nominal)
     g = np.empty((n, 4, 4, 2))
     for a in range(4):
         g[:, a] = nominal.evaluate(a, np.ascontiguousarray(xt.tau[:, a]))[0]
     g64 = g[..., 0] + g[..., 1]
-    truth64 = ev[..., 0] + ev[..., 1]
+    if np.abs(g_np - g64).max() > 0.05:  # guards the numpy circles against a different preset
+        raise RuntimeError(f"numpy XT events differ from ours by {np.abs(g_np - g64).max():.3g} m")
+    tx, tx_best, _, tx_cpu = timed(lambda: locate_events(g, choose="nearest", reference=ev), repeats)
+    tx_on_g64 = locate_events(g64, choose="nearest", reference=ev)
     x64, np_best, _, np_cpu = timed(lambda: bancroft_f64(g64, truth64), repeats)
     # errors against the true events, metres (all four components)
-    err_dd = np.abs((loc.event[..., 0] - ev[..., 0]) + (loc.event[..., 1] - ev[..., 1])).max(axis=1)
-    err_64 = np.abs((x64 - ev[..., 0]) - ev[..., 1]).max(axis=1)
+    err_dd = error_dd_m(loc.event, ev)
+    err_64 = error_f64_m(x64, ev)
     j_ok = np.abs(u.jacobian) > 1e-3
     return {
         "users": n,
@@ -136,6 +229,17 @@ def nside16(repeats: int, radius_m: float) -> dict:
         "f64_max_error_m_abs_j_gt_1e-3": float(err_64[j_ok].max()),
         "dd_median_error_m": float(np.median(err_dd)),
         "f64_median_error_m": float(np.median(err_64)),
+        "numpy_xt_newton_steps": NEWTON_STEPS,
+        "numpy_xt_max_light_cone_residual_m": light_cone_residual_m(truth64, g_np),
+        "numpy_xt_tx_per_user_us": npxt_best / n * 1e6,
+        "numpy_xt_tx_cpu_per_user_us": npxt_cpu / n * 1e6,
+        "numpy_xt_tx_max_error_m_abs_j_gt_1e-3": float(error_f64_m(xnp, ev)[j_ok].max()),
+        "numpy_xt_tx_median_error_m": float(np.median(error_f64_m(xnp, ev))),
+        "dd_tx_only_per_user_us": tx_best / n * 1e6,
+        "dd_tx_only_cpu_per_user_us": tx_cpu / n * 1e6,
+        "dd_tx_only_max_error_m_abs_j_gt_1e-3": float(error_dd_m(tx.event, ev)[j_ok].max()),
+        "dd_tx_only_f64_inputs_max_error_m_abs_j_gt_1e-3": float(error_dd_m(tx_on_g64.event, ev)[j_ok].max()),
+        "dd_tx_only_statuses": {str(k): int(v) for k, v in zip(*np.unique(tx.status, return_counts=True))},
     }
 
 
