@@ -53,7 +53,9 @@ def emission_coordinates(events, lines, *, chunk: int = 64, threads: int | None 
     check_execution(chunk, threads)
     ev = as_dd_rows("events", events, 4)
     n, k = ev.shape[0], len(lines)
-    tau, status, evals = blockwise(n, lambda lo, hi: _core.xt_emission(flat(ev[lo:hi]), lines, chunk, threads), block)
+    layout = ((k, (2,), np.float64), (k, (), np.int8), (k, (), np.uint8))
+    tau, status, evals = blockwise(
+        n, layout, lambda lo, hi, out: _core.xt_emission(flat(ev[lo:hi]), lines, *out, chunk, threads), block)
     return EmissionCoordinates(tau.reshape(n, k, 2), status.reshape(n, k), evals.reshape(n, k))
 
 
@@ -91,8 +93,9 @@ def emission_geometry(events, lines, tau=None, *, chunk: int = 64, threads: int 
         t = as_dd_rows("tau", tau, 4)
         if t.shape[0] != ev.shape[0]:
             raise ValueError(f"tau: expected {ev.shape[0]} rows (one per event), got {t.shape[0]}")
-    j, vt, status = blockwise(
-        len(ev), lambda lo, hi: _core.emission_geometry(flat(ev[lo:hi]), flat(t[lo:hi]), lines, chunk, threads), block)
+    layout = ((1, (), np.float64), (1, (), np.float64), (1, (), np.int8))
+    j, vt, status = blockwise(len(ev), layout, lambda lo, hi, out: _core.emission_geometry(
+        flat(ev[lo:hi]), flat(t[lo:hi]), lines, *out, chunk, threads), block)
     if tau is None:
         bad = xt.status != 0
         first = np.where(bad.any(axis=1), xt.status[np.arange(len(bad)), bad.argmax(axis=1)], 0)

@@ -95,23 +95,22 @@ def to_float(dd: np.ndarray) -> np.ndarray:
 BLOCK_USERS = 65_536
 
 
-def blockwise(n: int, call, block: int = BLOCK_USERS) -> list[np.ndarray]:
-    """Run ``call(lo, hi)`` on user blocks and assemble its flat outputs.
+def blockwise(n: int, layout, call, block: int = BLOCK_USERS) -> list[np.ndarray]:
+    """Run ``call(lo, hi, views)`` on user blocks, filling preallocated outputs.
 
-    ``call`` returns a tuple of arrays whose leading length is a fixed
-    multiple of the block's user count (e.g. 4 rows per user); the results
-    are written into preallocated arrays for all ``n`` users.
+    ``layout`` lists the outputs as (rows per user, trailing shape, dtype):
+    output ``i`` has shape ``(n * rows, *trailing)``. ``views`` are the
+    block's rows of every output (C-contiguous slices), which the Rust
+    kernel writes in place. Returns the outputs.
     """
     _bounded_int("block", block, MAX_CHUNK, "an integer")
-    outs = None
+    outs = [np.empty((n * rows,) + tuple(trailing), dtype=dtype) for rows, trailing, dtype in layout]
     for lo in range(0, max(n, 1), block):
         hi = min(n, lo + block)
-        res = call(lo, hi)
-        if outs is None:
-            if n == 0:
-                return list(res)
-            outs = [np.empty((r.shape[0] // (hi - lo) * n,) + r.shape[1:], dtype=r.dtype) for r in res]
-        for o, r in zip(outs, res):
-            k = r.shape[0] // (hi - lo)
-            o[lo * k:hi * k] = r
+        call(lo, hi, [o[lo * rows:hi * rows] for o, (rows, _, _) in zip(outs, layout)])
     return outs
+
+
+#: Output layout of the TX kernels: chosen event, both roots, admissible,
+#: chi_class, status.
+FIX_LAYOUT = ((4, (2,), np.float64), (8, (2,), np.float64), (2, (), np.bool_), (1, (), np.int8), (1, (), np.int8))

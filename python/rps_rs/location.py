@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _core
-from .events import BLOCK_USERS, as_dd_rows, blockwise, check_execution, check_lines, flat, to_float
+from .events import BLOCK_USERS, FIX_LAYOUT, as_dd_rows, blockwise, check_execution, check_lines, flat, to_float
 
 __all__ = ["Location", "locate", "locate_events", "ROOT_ORIENTATION"]
 
@@ -72,8 +72,8 @@ def locate(tau, lines, *, choose: str = "orientation", orientation=None, referen
     t = as_dd_rows("tau", tau, 4)
     n = t.shape[0]
     orient, ref = _rule_arrays(n, choose, orientation, reference)
-    out = blockwise(n, lambda lo, hi: _core.tx_locate(
-        flat(t[lo:hi]), lines, _rows(orient, lo, hi, 1), _rows(ref, lo, hi, 4), chunk, threads), block)
+    out = blockwise(n, FIX_LAYOUT, lambda lo, hi, fix: _core.tx_locate(
+        flat(t[lo:hi]), lines, tuple(fix), _rows(orient, lo, hi, 1), _rows(ref, lo, hi, 4), chunk, threads), block)
     return location_from_core(n, *out)
 
 
@@ -97,9 +97,9 @@ def locate_events(emissions, *, choose: str = "orientation", orientation=None, r
         raise ValueError(f"emissions: expected shape (N, 4, 4) or (N, 4, 4, 2), got {np.shape(emissions)}")
     n = g.shape[0]
     orient, ref = _rule_arrays(n, choose, orientation, reference)
-    out = blockwise(n, lambda lo, hi: _core.tx_from_events(
-        np.ascontiguousarray(g[lo:hi].reshape(-1, 2)), _rows(orient, lo, hi, 1), _rows(ref, lo, hi, 4), chunk, threads),
-        block)
+    out = blockwise(n, FIX_LAYOUT, lambda lo, hi, fix: _core.tx_from_events(
+        np.ascontiguousarray(g[lo:hi].reshape(-1, 2)), tuple(fix), _rows(orient, lo, hi, 1), _rows(ref, lo, hi, 4),
+        chunk, threads), block)
     return location_from_core(n, *out)
 
 

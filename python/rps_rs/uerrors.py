@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _core
-from .events import BLOCK_USERS, as_dd_rows, blockwise, check_execution, check_lines, flat
+from .events import BLOCK_USERS, FIX_LAYOUT, as_dd_rows, blockwise, check_execution, check_lines, flat
 from .location import Location, location_from_core
 
 __all__ = ["UErrors", "u_errors", "DIRECTIONS"]
@@ -68,9 +68,12 @@ def u_errors(events, nominal, perturbed, *, direction: str = "paper",
     ev = as_dd_rows("events", events, 4)
     n = ev.shape[0]
     xt, tx = (nominal, perturbed) if direction == "paper" else (perturbed, nominal)
-    def call(lo, hi):
-        tau, fix, dd, dt, jac, vt = _core.u_errors(flat(ev[lo:hi]), xt, tx, chunk, threads)
-        return (tau, *fix, dd, dt, jac, vt)
+    f64 = (1, (), np.float64)
+    layout = ((4, (2,), np.float64), *FIX_LAYOUT, f64, f64, f64, f64)
 
-    tau, *fix, dd, dt, jac, vt = blockwise(n, call, block)
+    def call(lo, hi, out):
+        tau, *fix, dd, dt, jac, vt = out
+        _core.u_errors(flat(ev[lo:hi]), xt, tx, tau, tuple(fix), dd, dt, jac, vt, chunk, threads)
+
+    tau, *fix, dd, dt, jac, vt = blockwise(n, layout, call, block)
     return UErrors(tau.reshape(n, 4, 2), location_from_core(n, *fix), dd, dt, jac, vt)

@@ -3,6 +3,7 @@
 //! Jacobian and tetrahedron volume, U-errors, and batch kernels over users.
 
 pub mod batch;
+pub mod fill;
 pub mod jacobian;
 pub mod minkowski;
 pub mod status;

@@ -1,20 +1,23 @@
 //! Bindings of the positioning kernels (`crate::position`). Arrays cross as
 //! flat double-double columns (M, 2) that Python reshapes: events and
-//! proper times (N * 4, 2), roots (N * 8, 2); statuses int8.
+//! proper times (N * 4, 2), roots (N * 8, 2); statuses int8. Results are
+//! written into output arrays that Python preallocates (C-contiguous views
+//! of the whole result), so no per-user result is collected on the way.
 
-use super::worldlines::{read_dd_column, write_dd_column, WorldLines};
+use super::worldlines::{read_dd_column, WorldLines};
 use crate::dd::DD;
-use crate::position::batch::{emission_batch, fix_from, geometry_batch, location_batch, par_map, u_error_batch, with_threads, Fix};
+use crate::position::batch::{emission_events, emission_positions, fix_from, u_error, with_threads, Fix};
+use crate::position::fill::{par_fill, Cols, Rows, Widths};
+use crate::position::jacobian::geometry;
+use crate::position::xt::emission_time;
 use crate::position::status::Status;
 use crate::position::tx::RootRule;
 use crate::worldline::{Vec4, WorldLine};
-use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray, PyReadwriteArray1, PyReadwriteArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use std::sync::Arc;
 
-type Arr1<'py, T> = Bound<'py, PyArray1<T>>;
-type Arr2<'py> = Bound<'py, PyArray2<f64>>;
 
 fn quads<T: Copy, const K: usize>(name: &str, flat: &[T]) -> PyResult<Vec<[T; K]>> {
     if flat.len() % K != 0 {
@@ -41,47 +44,88 @@ fn refs(lines: &[Arc<dyn WorldLine>]) -> Vec<&dyn WorldLine> {
     lines.iter().map(|l| l.as_ref()).collect()
 }
 
-fn codes(st: impl Iterator<Item = Status>) -> Vec<i8> {
-    st.map(|s| s.code()).collect()
+
+/// The contiguous memory of an output array (a C-contiguous view).
+fn slice_mut<'a, T: numpy::Element, D: numpy::ndarray::Dimension>(
+    name: &str,
+    a: &'a mut PyReadwriteArray<'_, T, D>,
+) -> PyResult<&'a mut [T]> {
+    a.as_slice_mut().map_err(|_| PyValueError::new_err(format!("{name}: the output array must be C-contiguous")))
 }
 
-/// XT: emission proper times of every event for every world line.
-/// events (N*4, 2) -> (tau (N*k, 2), status (N*k,) int8, evals (N*k,) uint8).
+fn filled(r: Result<(), String>) -> PyResult<()> {
+    r.map_err(PyValueError::new_err)
+}
+
+/// XT: emission proper times of every event for every world line, written
+/// into tau (N*k, 2), status (N*k,) int8 and evals (N*k,) uint8.
 #[pyfunction]
-#[pyo3(signature = (events, lines, chunk=64, threads=None))]
-fn xt_emission<'py>(
-    py: Python<'py>,
-    events: PyReadonlyArray2<'py, f64>,
+#[pyo3(signature = (events, lines, tau, status, evals, chunk=64, threads=None))]
+#[allow(clippy::too_many_arguments)]
+fn xt_emission(
+    py: Python<'_>,
+    events: PyReadonlyArray2<'_, f64>,
     lines: &WorldLines,
+    mut tau: PyReadwriteArray2<'_, f64>,
+    mut status: PyReadwriteArray1<'_, i8>,
+    mut evals: PyReadwriteArray1<'_, u8>,
     chunk: usize,
     threads: Option<usize>,
-) -> PyResult<(Arr2<'py>, Arr1<'py, i8>, Arr1<'py, u8>)> {
+) -> PyResult<()> {
     let ev: Vec<Vec4> = quads("events", &read_dd_column("events", &events)?)?;
     let ls = lines.lines.clone();
-    let out = py.allow_threads(|| run(threads, || emission_batch(&ev, &refs(&ls), chunk)))?;
-    let tau: Vec<DD> = out.iter().map(|e| e.tau).collect();
-    let st = codes(out.iter().map(|e| e.status));
-    let evals: Vec<u8> = out.iter().map(|e| e.evals).collect();
-    Ok((write_dd_column(py, &tau), PyArray1::from_vec(py, st), PyArray1::from_vec(py, evals)))
+    let k = ls.len();
+    let cols = Cols {
+        f64s: vec![slice_mut("tau", &mut tau)?],
+        i8s: vec![slice_mut("status", &mut status)?],
+        u8s: vec![slice_mut("evals", &mut evals)?],
+        bools: vec![],
+    };
+    // one element per (event, line) pair, event-major
+    let widths = Widths { f64s: vec![2], i8s: vec![1], u8s: vec![1], bools: vec![] };
+    filled(py.allow_threads(|| {
+        run(threads, || {
+            let lr = refs(&ls);
+            par_fill(ev.len() * k, chunk.saturating_mul(k), cols, &widths, |i| emission_time(lr[i % k], &ev[i / k]), |e, r, j| {
+                r.dd(0, j, [e.tau]);
+                r.i8(0, j, [e.status.code()]);
+                r.u8(0, j, [e.evals]);
+            })
+        })
+    })?)
 }
 
-/// Flattened TX outputs: chosen (N*4, 2), roots (N*8, 2), admissible (N*2,),
+/// Output arrays of TX: chosen (N*4, 2), roots (N*8, 2), admissible (N*2,),
 /// chi_class (N,), status (N,).
-type FixArrays<'py> = (Arr2<'py>, Arr2<'py>, Arr1<'py, bool>, Arr1<'py, i8>, Arr1<'py, i8>);
+type FixOut<'py> = (PyReadwriteArray2<'py, f64>, PyReadwriteArray2<'py, f64>, PyReadwriteArray1<'py, bool>, PyReadwriteArray1<'py, i8>, PyReadwriteArray1<'py, i8>);
 
-fn fix_arrays<'py>(py: Python<'py>, fixes: &[Fix]) -> FixArrays<'py> {
-    let chosen: Vec<DD> = fixes.iter().flat_map(|f| f.event).collect();
-    let roots: Vec<DD> = fixes.iter().flat_map(|f| f.location.roots.into_iter().flatten()).collect();
-    let adm: Vec<bool> = fixes.iter().flat_map(|f| f.location.admissible).collect();
-    let chi: Vec<i8> = fixes.iter().map(|f| f.location.chi_class).collect();
-    let st = codes(fixes.iter().map(|f| f.status));
-    (
-        write_dd_column(py, &chosen),
-        write_dd_column(py, &roots),
-        PyArray1::from_vec(py, adm),
-        PyArray1::from_vec(py, chi),
-        PyArray1::from_vec(py, st),
-    )
+/// The TX columns (f64: chosen, roots; i8: chi_class, status; bool:
+/// admissible), after `extra_f64` f64 columns of the caller's.
+fn fix_cols<'a>(out: &'a mut FixOut<'_>, mut extra_f64: Vec<&'a mut [f64]>) -> PyResult<Cols<'a>> {
+    let (chosen, roots, adm, chi, st) = out;
+    extra_f64.push(slice_mut("chosen", chosen)?);
+    extra_f64.push(slice_mut("roots", roots)?);
+    Ok(Cols {
+        f64s: extra_f64,
+        i8s: vec![slice_mut("chi_class", chi)?, slice_mut("status", st)?],
+        u8s: vec![],
+        bools: vec![slice_mut("admissible", adm)?],
+    })
+}
+
+fn fix_widths(mut extra_f64: Vec<usize>) -> Widths {
+    extra_f64.extend([8, 16]);
+    Widths { f64s: extra_f64, i8s: vec![1, 1], u8s: vec![], bools: vec![2] }
+}
+
+/// Writes one Fix into the TX columns, f64 columns from `c0` on.
+#[inline]
+fn put_fix(f: &Fix, r: &mut Rows<'_>, j: usize, c0: usize) {
+    r.dd(c0, j, f.event);
+    r.dd(c0 + 1, j, f.location.roots.into_iter().flatten());
+    r.i8(0, j, [f.location.chi_class]);
+    r.i8(1, j, [f.status.code()]);
+    r.bools(0, j, f.location.admissible);
 }
 
 /// The per-user root rule from the optional orientation or reference arrays.
@@ -106,106 +150,145 @@ fn rules(
 }
 
 /// TX: events from four proper times each. tau (N*4, 2); orientation (N,)
-/// int8 in {-1, 0, 1} or reference events (N*4, 2) select the root.
+/// int8 in {-1, 0, 1} or reference events (N*4, 2) select the root; the
+/// result is written into `out` (see `FixOut`).
 #[pyfunction]
-#[pyo3(signature = (tau, lines, orientation=None, reference=None, chunk=64, threads=None))]
-fn tx_locate<'py>(
-    py: Python<'py>,
-    tau: PyReadonlyArray2<'py, f64>,
+#[pyo3(signature = (tau, lines, out, orientation=None, reference=None, chunk=64, threads=None))]
+#[allow(clippy::too_many_arguments)]
+fn tx_locate(
+    py: Python<'_>,
+    tau: PyReadonlyArray2<'_, f64>,
     lines: &WorldLines,
-    orientation: Option<PyReadonlyArray1<'py, i8>>,
-    reference: Option<PyReadonlyArray2<'py, f64>>,
+    mut out: FixOut<'_>,
+    orientation: Option<PyReadonlyArray1<'_, i8>>,
+    reference: Option<PyReadonlyArray2<'_, f64>>,
     chunk: usize,
     threads: Option<usize>,
-) -> PyResult<FixArrays<'py>> {
+) -> PyResult<()> {
     let taus: Vec<[DD; 4]> = quads("tau", &read_dd_column("tau", &tau)?)?;
     let n = taus.len();
     let ls = four_lines("lines", lines)?;
     let rule = rules(n, orientation, reference)?;
-    let fixes = py.allow_threads(|| run(threads, || location_batch(&taus, &refs(&ls), &rule, chunk)))?;
-    Ok(fix_arrays(py, &fixes))
+    let cols = fix_cols(&mut out, vec![])?;
+    let widths = fix_widths(vec![]);
+    filled(py.allow_threads(|| {
+        run(threads, || {
+            let lr = refs(&ls);
+            par_fill(n, chunk, cols, &widths, |i| fix_from(emission_positions(&lr, &taus[i]), &rule(i)), |f, r, j| put_fix(f, r, j, 0))
+        })
+    })?)
 }
 
 /// TX from the four emission events themselves: g (N*16, 2) as (N, 4, 4, 2)
-/// rows (t, x, y, z) per satellite; rules as in `tx_locate`.
+/// rows (t, x, y, z) per satellite; rules and `out` as in `tx_locate`.
 #[pyfunction]
-#[pyo3(signature = (g, orientation=None, reference=None, chunk=64, threads=None))]
-fn tx_from_events<'py>(
-    py: Python<'py>,
-    g: PyReadonlyArray2<'py, f64>,
-    orientation: Option<PyReadonlyArray1<'py, i8>>,
-    reference: Option<PyReadonlyArray2<'py, f64>>,
+#[pyo3(signature = (g, out, orientation=None, reference=None, chunk=64, threads=None))]
+fn tx_from_events(
+    py: Python<'_>,
+    g: PyReadonlyArray2<'_, f64>,
+    mut out: FixOut<'_>,
+    orientation: Option<PyReadonlyArray1<'_, i8>>,
+    reference: Option<PyReadonlyArray2<'_, f64>>,
     chunk: usize,
     threads: Option<usize>,
-) -> PyResult<FixArrays<'py>> {
+) -> PyResult<()> {
     let flat = read_dd_column("g", &g)?;
     let ev: Vec<Vec4> = quads("g", &flat)?;
     let groups: Vec<[Vec4; 4]> = quads("g", &ev)?;
     let n = groups.len();
     let rule = rules(n, orientation, reference)?;
-    let fixes = py.allow_threads(|| {
-        run(threads, || par_map(n, chunk, |i| fix_from(Ok(groups[i]), &rule(i))))
-    })?;
-    Ok(fix_arrays(py, &fixes))
+    let cols = fix_cols(&mut out, vec![])?;
+    let widths = fix_widths(vec![]);
+    filled(py.allow_threads(|| {
+        run(threads, || par_fill(n, chunk, cols, &widths, |i| fix_from(Ok(groups[i]), &rule(i)), |f, r, j| put_fix(f, r, j, 0)))
+    })?)
 }
 
 /// J = det(d tau^A / d x^alpha) and V_T at events (N*4, 2) with their four
-/// proper times tau (N*4, 2) -> (J (N,), V_T (N,), status (N,)).
+/// proper times tau (N*4, 2), written into J (N,), V_T (N,), status (N,).
 #[pyfunction]
-#[pyo3(signature = (events, tau, lines, chunk=64, threads=None))]
-fn emission_geometry<'py>(
-    py: Python<'py>,
-    events: PyReadonlyArray2<'py, f64>,
-    tau: PyReadonlyArray2<'py, f64>,
+#[pyo3(signature = (events, tau, lines, jacobian, vt, status, chunk=64, threads=None))]
+#[allow(clippy::too_many_arguments)]
+fn emission_geometry(
+    py: Python<'_>,
+    events: PyReadonlyArray2<'_, f64>,
+    tau: PyReadonlyArray2<'_, f64>,
     lines: &WorldLines,
+    mut jacobian: PyReadwriteArray1<'_, f64>,
+    mut vt: PyReadwriteArray1<'_, f64>,
+    mut status: PyReadwriteArray1<'_, i8>,
     chunk: usize,
     threads: Option<usize>,
-) -> PyResult<(Arr1<'py, f64>, Arr1<'py, f64>, Arr1<'py, i8>)> {
+) -> PyResult<()> {
     let ev: Vec<Vec4> = quads("events", &read_dd_column("events", &events)?)?;
     let taus: Vec<[DD; 4]> = quads("tau", &read_dd_column("tau", &tau)?)?;
     if ev.len() != taus.len() {
         return Err(PyValueError::new_err(format!("events and tau: {} and {} users", ev.len(), taus.len())));
     }
     let ls = four_lines("lines", lines)?;
-    let out = py.allow_threads(|| run(threads, || geometry_batch(&ev, &taus, &refs(&ls), chunk)))?;
-    let j: Vec<f64> = out.iter().map(|g| g.map_or(f64::NAN, |g| g.jacobian)).collect();
-    let vt: Vec<f64> = out.iter().map(|g| g.map_or(f64::NAN, |g| g.vt)).collect();
-    let st = codes(out.iter().map(|g| g.map_or_else(|s| s, |_| Status::Ok)));
-    Ok((PyArray1::from_vec(py, j), PyArray1::from_vec(py, vt), PyArray1::from_vec(py, st)))
+    let cols = Cols {
+        f64s: vec![slice_mut("jacobian", &mut jacobian)?, slice_mut("vt", &mut vt)?],
+        i8s: vec![slice_mut("status", &mut status)?],
+        ..Default::default()
+    };
+    let widths = Widths { f64s: vec![1, 1], i8s: vec![1], ..Default::default() };
+    filled(py.allow_threads(|| {
+        run(threads, || {
+            let lr = refs(&ls);
+            par_fill(ev.len(), chunk, cols, &widths, |i| emission_events(&lr, &taus[i]).map(|em| geometry(&ev[i], &em)), |g, r, j| {
+                r.f64(0, j, g.map_or(f64::NAN, |g| g.jacobian));
+                r.f64(1, j, g.map_or(f64::NAN, |g| g.vt));
+                r.i8(0, j, [g.map_or_else(|s| s, |_| Status::Ok).code()]);
+            })
+        })
+    })?)
 }
 
 /// U-errors: XT on `xt_lines`, TX on `tx_lines`, nearest root to the true
-/// event. Returns (tau (N*4,2), chosen, roots, admissible, chi_class, status,
-/// delta_d_m (N,), delta_t_m (N,), jacobian_xt (N,)).
+/// event. Written into tau (N*4, 2), `out` (the TX columns, status the
+/// U-error status) and delta_d_m, delta_t_m, jacobian_xt, vt_xt (N,) f64.
 #[pyfunction]
-#[pyo3(signature = (events, xt_lines, tx_lines, chunk=64, threads=None))]
-#[allow(clippy::type_complexity)]
-fn u_errors<'py>(
-    py: Python<'py>,
-    events: PyReadonlyArray2<'py, f64>,
+#[pyo3(signature = (events, xt_lines, tx_lines, tau, out, delta_d, delta_t, jacobian, vt, chunk=64, threads=None))]
+#[allow(clippy::too_many_arguments)]
+fn u_errors(
+    py: Python<'_>,
+    events: PyReadonlyArray2<'_, f64>,
     xt_lines: &WorldLines,
     tx_lines: &WorldLines,
+    mut tau: PyReadwriteArray2<'_, f64>,
+    mut out: FixOut<'_>,
+    mut delta_d: PyReadwriteArray1<'_, f64>,
+    mut delta_t: PyReadwriteArray1<'_, f64>,
+    mut jacobian: PyReadwriteArray1<'_, f64>,
+    mut vt: PyReadwriteArray1<'_, f64>,
     chunk: usize,
     threads: Option<usize>,
-) -> PyResult<(Arr2<'py>, FixArrays<'py>, Arr1<'py, f64>, Arr1<'py, f64>, Arr1<'py, f64>, Arr1<'py, f64>)> {
+) -> PyResult<()> {
     let ev: Vec<Vec4> = quads("events", &read_dd_column("events", &events)?)?;
     let xl = four_lines("xt_lines", xt_lines)?;
     let tl = four_lines("tx_lines", tx_lines)?;
-    let out = py.allow_threads(|| run(threads, || u_error_batch(&ev, &refs(&xl), &refs(&tl), chunk)))?;
-    let tau: Vec<DD> = out.iter().flat_map(|u| u.tau).collect();
-    let fixes: Vec<Fix> = out.iter().map(|u| Fix { status: u.status, ..u.fix }).collect();
-    let dd: Vec<f64> = out.iter().map(|u| u.delta_d.hi).collect();
-    let dt: Vec<f64> = out.iter().map(|u| u.delta_t.hi).collect();
-    let jac: Vec<f64> = out.iter().map(|u| u.jacobian_xt).collect();
-    let vt: Vec<f64> = out.iter().map(|u| u.vt_xt).collect();
-    Ok((
-        write_dd_column(py, &tau),
-        fix_arrays(py, &fixes),
-        PyArray1::from_vec(py, dd),
-        PyArray1::from_vec(py, dt),
-        PyArray1::from_vec(py, jac),
-        PyArray1::from_vec(py, vt),
-    ))
+    let extra = vec![
+        slice_mut("tau", &mut tau)?,
+        slice_mut("delta_d", &mut delta_d)?,
+        slice_mut("delta_t", &mut delta_t)?,
+        slice_mut("jacobian", &mut jacobian)?,
+        slice_mut("vt", &mut vt)?,
+    ];
+    let cols = fix_cols(&mut out, extra)?;
+    let widths = fix_widths(vec![8, 1, 1, 1, 1]);
+    filled(py.allow_threads(|| {
+        run(threads, || {
+            let (xr, tr) = (refs(&xl), refs(&tl));
+            par_fill(ev.len(), chunk, cols, &widths, |i| u_error(&ev[i], &xr, &tr), |u, r, j| {
+                r.dd(0, j, u.tau);
+                r.f64(1, j, u.delta_d.hi);
+                r.f64(2, j, u.delta_t.hi);
+                r.f64(3, j, u.jacobian_xt);
+                r.f64(4, j, u.vt_xt);
+                put_fix(&Fix { status: u.status, ..u.fix }, r, j, 5);
+            })
+        })
+    })?)
 }
 
 /// (name, code) of every positioning status, from the Rust definition.
