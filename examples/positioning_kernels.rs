@@ -34,5 +34,7 @@ fn main() {
     let gs: Vec<[Vec4; 4]> = evs.iter().map(|e| [0, 1, 2, 3].map(|a| lines[a].eval(emission_time(&lines[a], e).tau).0)).collect();
     let tx = best(|| { let mut s = 0.0; for g in &gs { s += locate(g).roots[0][1].hi; } s }, n as f64);
     let ue = best(|| { let mut s = 0.0; for e in &evs { s += u_error(e, &refs, &refs).delta_d.hi; } s }, n as f64);
+    let ev_mean = evs.iter().flat_map(|e| lines.iter().map(move |l| emission_time(l, e).evals as f64)).sum::<f64>() / k;
+    println!("XT evaluations per solve (float64 + double-double): {ev_mean:.2}");
     println!("per call, best of 15: DD eval {dd:.0} ns, f64 eval {f:.0} ns, XT {xt:.0} ns, TX algebra {tx:.0} ns, u_error {ue:.0} ns");
 }

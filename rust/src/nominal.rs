@@ -36,11 +36,18 @@ pub struct NominalWorldLine {
     pub omega_per_m: DD,
     /// da/dtau = -+ Omega gamma.
     rate: DD,
-    cos_psi: DD,
-    sin_psi: DD,
-    cos_theta: DD,
-    sin_theta: DD,
+    /// The orbit plane: xvec = cos a P + sin a Q, |P| = |Q| = R, and
+    /// rate P, rate Q for the velocity (z component of P is 0).
+    p: [DD; 3],
+    q: [DD; 3],
+    rp: [DD; 3],
+    rq: [DD; 3],
 }
+
+/// Largest |Delta a| (radians) for which `event_near` steps from a known
+/// evaluation instead of evaluating afresh: below it the terms of order
+/// Delta a^2 are < 5e-21 relative and float64 carries them to < 1e-36.
+const NEAR_MAX_RAD: f64 = 1e-10;
 
 impl NominalWorldLine {
     /// Builds the world line; `radius_m` must exceed 3 GM/c^2 (checked by the
@@ -52,9 +59,12 @@ impl NominalWorldLine {
         let gamma = DD::ONE / (DD::ONE - mu * 3.0 / r).sqrt();
         let w = omega * gamma;
         let rate = if orbit.prograde { w } else { -w };
-        let (sin_psi, cos_psi) = orbit.psi.sin_cos();
-        let (sin_theta, cos_theta) = orbit.theta.sin_cos();
-        NominalWorldLine { orbit, gamma, omega_per_m: omega, rate, cos_psi, sin_psi, cos_theta, sin_theta }
+        let (sp, cp) = orbit.psi.sin_cos();
+        let (st, ct) = orbit.theta.sin_cos();
+        let p = [r * cp, -(r * sp), DD::ZERO];
+        let q = [r * (ct * sp), r * (ct * cp), -(r * st)];
+        let (rp, rq) = (p.map(|c| rate * c), q.map(|c| rate * c));
+        NominalWorldLine { orbit, gamma, omega_per_m: omega, rate, p, q, rp, rq }
     }
 
     /// Proper-time period 2 pi / (Omega gamma), metres.
@@ -88,18 +98,38 @@ impl NominalWorldLine {
     fn eval_impl<const FMA: bool>(&self, tau: DD) -> (Vec4, Vec4) {
         let m = mul_dd_g::<FMA>;
         let (sa, ca) = (self.orbit.a0 + m(self.rate, tau)).sin_cos();
-        let r = self.orbit.radius_m;
-        let sct = m(sa, self.cos_theta);
-        let cct = m(ca, self.cos_theta);
-        let x1 = m(r, m(ca, self.cos_psi) + m(sct, self.sin_psi));
-        let x2 = -m(r, m(ca, self.sin_psi) - m(sct, self.cos_psi));
-        let x3 = -m(m(r, sa), self.sin_theta);
-        // derivatives with respect to a, times da/dtau
-        let k = m(r, self.rate);
-        let u1 = m(k, m(cct, self.sin_psi) - m(sa, self.cos_psi));
-        let u2 = m(k, m(sa, self.sin_psi) + m(cct, self.cos_psi));
-        let u3 = -m(m(k, ca), self.sin_theta);
-        ([m(self.gamma, tau), x1, x2, x3], [self.gamma, u1, u2, u3])
+        let (p, q, rp, rq) = (&self.p, &self.q, &self.rp, &self.rq);
+        let x = [m(ca, p[0]) + m(sa, q[0]), m(ca, p[1]) + m(sa, q[1]), m(sa, q[2])];
+        // dX/dtau = rate dX/da
+        let u = [m(ca, rq[0]) - m(sa, rp[0]), m(ca, rq[1]) - m(sa, rp[1]), m(ca, rq[2])];
+        ([m(self.gamma, tau), x[0], x[1], x[2]], [self.gamma, u[0], u[1], u[2]])
+    }
+
+    /// X, U at tau = from + d from (x0, u0) = eval(from), for |rate d| <=
+    /// `NEAR_MAX_RAD`: the rotation by Delta a = rate d,
+    ///     xvec = x0 cos(Da) + u0 sin(Da) / rate,  uvec = u0 cos(Da) - rate x0 sin(Da),
+    /// with cos Da = 1 - Da^2/2 and sin Da / rate = d (1 - Da^2/6) (the
+    /// omitted terms are < 1e-41 relative). The first-order term u0 d is a
+    /// double-double product; the second-order ones fit in float64.
+    #[inline(always)]
+    fn step_impl<const FMA: bool>(&self, tau: DD, d: DD, da: f64, x0: &Vec4, u0: &Vec4) -> (Vec4, Vec4) {
+        let m = mul_dd_g::<FMA>;
+        let c1 = -0.5 * da * da; // cos Da - 1
+        let s3 = -da * da / 6.0; // sin Da / Da - 1
+        let rda = self.rate.hi * da;
+        let mut x = [m(self.gamma, tau), DD::ZERO, DD::ZERO, DD::ZERO];
+        let mut u = [self.gamma, DD::ZERO, DD::ZERO, DD::ZERO];
+        for k in 1..4 {
+            x[k] = x0[k] + m(u0[k], d) + (x0[k].hi * c1 + u0[k].hi * d.hi * s3);
+            u[k] = u0[k] + (u0[k].hi * c1 - x0[k].hi * rda);
+        }
+        (x, u)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "fma")]
+    unsafe fn step_fma(&self, tau: DD, d: DD, da: f64, x0: &Vec4, u0: &Vec4) -> (Vec4, Vec4) {
+        self.step_impl::<true>(tau, d, da, x0, u0)
     }
 }
 
@@ -115,16 +145,35 @@ impl WorldLine for NominalWorldLine {
         Ok(self.eval(tau))
     }
 
+    /// A rotation of (x0, u0) when tau is within `NEAR_MAX_RAD` of phase
+    /// from `from`, else `event(tau)`.
+    fn event_near(&self, tau: DD, from: DD, x0: &Vec4, u0: &Vec4) -> Result<(Vec4, Vec4), EvalError> {
+        if !tau.is_finite() {
+            return Err(EvalError::NotFinite);
+        }
+        let d = tau - from;
+        let da = self.rate.hi * d.hi;
+        #[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN x0 or d: evaluate afresh
+        if !(da.abs() <= NEAR_MAX_RAD) || !x0.iter().chain(u0).all(|c| c.is_finite()) {
+            return Ok(self.eval(tau));
+        }
+        #[cfg(target_arch = "x86_64")]
+        if has_fma() {
+            // SAFETY: the CPU supports FMA (checked just above).
+            return Ok(unsafe { self.step_fma(tau, d, da, x0, u0) });
+        }
+        Ok(self.step_impl::<false>(tau, d, da, x0, u0))
+    }
+
     /// The same formulas in float64 (first guesses for XT).
     fn event_f64(&self, tau: f64) -> Result<([f64; 4], [f64; 4]), EvalError> {
         if !tau.is_finite() {
             return Err(EvalError::NotFinite);
         }
         let (sa, ca) = (self.orbit.a0.hi + self.rate.hi * tau).sin_cos();
-        let (r, k) = (self.orbit.radius_m.hi, self.orbit.radius_m.hi * self.rate.hi);
-        let (cp, sp, ct, st) = (self.cos_psi.hi, self.sin_psi.hi, self.cos_theta.hi, self.sin_theta.hi);
-        let x = [self.gamma.hi * tau, r * (ca * cp + sa * ct * sp), -r * (ca * sp - sa * ct * cp), -r * sa * st];
-        let u = [self.gamma.hi, k * (ca * ct * sp - sa * cp), k * (sa * sp + ca * ct * cp), -k * ca * st];
+        let (p, q, rp, rq) = (self.p.map(|c| c.hi), self.q.map(|c| c.hi), self.rp.map(|c| c.hi), self.rq.map(|c| c.hi));
+        let x = [self.gamma.hi * tau, ca * p[0] + sa * q[0], ca * p[1] + sa * q[1], sa * q[2]];
+        let u = [self.gamma.hi, ca * rq[0] - sa * rp[0], ca * rq[1] - sa * rp[1], ca * rq[2]];
         Ok((x, u))
     }
 }
@@ -209,6 +258,39 @@ mod tests {
         let v = norm3(&u);
         let expect = wl.omega_per_m * wl.gamma * wl.orbit.radius_m;
         assert!(((v - expect) / expect).hi.abs() < 1e-30);
+    }
+
+    /// Oracle: a fresh evaluation at the same tau. Stepping from a nearby
+    /// evaluation agrees to 4 u^2 R (1 + |a|) in position (the fresh
+    /// evaluation's own phase rounding: ~1.5e-23 m at R = 3e7 m, a ~ 9) and to
+    /// 1e-30 in the four-velocity, up to the cut-off |rate d| = 1e-10 rad
+    /// (d ~ 230 m); beyond it the step is a fresh evaluation, the same bits.
+    #[test]
+    fn event_near_matches_a_fresh_evaluation() {
+        for (n, prograde) in [(2, false), (23, false), (5, true)] {
+            let wl = NominalWorldLine::new(Constellation::Galileo.orbit(n, prograde).unwrap());
+            for &from in &[0.0, 2.05e13, -7.7e12, 1.3e14] {
+                let from = DD::from_f64(from) + 0.37;
+                let (x0, u0) = wl.eval(from);
+                for &d in &[1e-9, -3.1e-3, 0.02, 1.0, -55.0, 220.0, 2.5e2, -1e4] {
+                    let tau = from + d;
+                    let (xn, un) = wl.event_near(tau, from, &x0, &u0).unwrap();
+                    let (xf, uf) = wl.eval(tau);
+                    let tol = 4.0 * 2f64.powi(-106) * wl.orbit.radius_m.hi * (1.0 + wl.phase(tau).hi.abs());
+                    for k in 0..4 {
+                        let dx = (xn[k] - xf[k]).abs().hi;
+                        assert!(dx <= tol.max(4.0 * 2f64.powi(-106) * xf[k].hi.abs()), "x[{k}] d {d}: {dx:e} m");
+                        assert!((un[k] - uf[k]).abs().hi <= 1e-30, "u[{k}] d {d}");
+                    }
+                    if (wl.rate.hi * d).abs() > NEAR_MAX_RAD {
+                        assert_eq!((xn[1].hi, xn[1].lo), (xf[1].hi, xf[1].lo), "fresh beyond the cut-off");
+                    }
+                }
+            }
+        }
+        let wl = NominalWorldLine::new(Constellation::Galileo.orbit(1, false).unwrap());
+        let (x0, u0) = wl.eval(DD::ONE);
+        assert!(wl.event_near(DD::from_f64(f64::NAN), DD::ONE, &x0, &u0).is_err());
     }
 
     #[test]

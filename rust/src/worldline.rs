@@ -33,6 +33,16 @@ pub trait WorldLine: Send + Sync {
         self.event(tau).map(|(x, _)| x)
     }
 
+    /// X and U at `tau` given this line's own `event` (x0, u0) at `from`,
+    /// for solvers whose iterates move by tiny steps (XT's double-double
+    /// Newton steps are ~1e-2 m). The default evaluates `event(tau)`; an
+    /// analytic line may step from (x0, u0) instead, equal to `event(tau)`
+    /// up to double-double rounding.
+    fn event_near(&self, tau: DD, from: DD, x0: &Vec4, u0: &Vec4) -> Result<(Vec4, Vec4), EvalError> {
+        let _ = (from, x0, u0);
+        self.event(tau)
+    }
+
     /// X and U in float64, for first guesses only (the XT solver's opening
     /// Newton steps). The default rounds `event`; a line with a cheaper
     /// float64 formula may override it. Accuracy ~1e-15 relative is enough.

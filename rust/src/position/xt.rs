@@ -107,11 +107,19 @@ pub fn emission_time(line: &dyn WorldLine, event: &Vec4) -> Emission {
     let mut hi: Option<DD> = None;
     // the previous step, when it was a Newton step
     let mut prev_newton_step: Option<DD> = None;
+    // the previous double-double evaluation (tau, X, U): the next one
+    // steps from it where the line can (WorldLine::event_near)
+    let mut prev: Option<(DD, Vec4, Vec4)> = None;
     for _ in 0..MAX_EVALS {
-        let (x, u) = match line.event(tau) {
+        let at = match &prev {
+            Some((from, x0, u0)) => line.event_near(tau, *from, x0, u0),
+            None => line.event(tau),
+        };
+        let (x, u) = match at {
             Ok(v) => v,
             Err(e) => return Emission::fail(e.into(), evals + 1),
         };
+        prev = Some((tau, x, u));
         evals += 1;
         // a converged root one tolerance beyond an end of the span is that
         // end; X moved to the returned tau by one Taylor step X + U (t - tau):
