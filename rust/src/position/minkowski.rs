@@ -13,6 +13,12 @@ pub fn eta(a: &Vec4, b: &Vec4) -> DD {
     dot3(a, b) - a[0] * b[0]
 }
 
+/// `eta` with TwoProd by FMA when `FMA` (the same bits).
+#[inline(always)]
+pub fn eta_g<const FMA: bool>(a: &Vec4, b: &Vec4) -> DD {
+    dot3_g::<FMA>(a, b) - mul_dd_g::<FMA>(a[0], b[0])
+}
+
 /// Spatial dot product of the (x, y, z) parts.
 #[inline]
 pub fn dot3(a: &Vec4, b: &Vec4) -> DD {
@@ -32,7 +38,7 @@ unsafe fn dot3_fma(a: &Vec4, b: &Vec4) -> DD {
 }
 
 #[inline(always)]
-fn dot3_g<const FMA: bool>(a: &Vec4, b: &Vec4) -> DD {
+pub fn dot3_g<const FMA: bool>(a: &Vec4, b: &Vec4) -> DD {
     let m = mul_dd_g::<FMA>;
     m(a[1], b[1]) + m(a[2], b[2]) + m(a[3], b[3])
 }
@@ -55,7 +61,12 @@ pub fn add(a: &Vec4, b: &Vec4) -> Vec4 {
 
 #[inline]
 pub fn scale(a: &Vec4, s: DD) -> Vec4 {
-    [a[0] * s, a[1] * s, a[2] * s, a[3] * s]
+    scale_g::<false>(a, s)
+}
+
+#[inline(always)]
+pub fn scale_g<const FMA: bool>(a: &Vec4, s: DD) -> Vec4 {
+    a.map(|c| mul_dd_g::<FMA>(c, s))
 }
 
 /// Index lowering (and raising: eta is its own inverse): flips the time sign.
@@ -83,16 +94,26 @@ pub fn minors2<T: Copy + Mul<Output = T> + Sub<Output = T>>(u: &[T; 4], v: &[T; 
     [m(0, 1), m(0, 2), m(0, 3), m(1, 2), m(1, 3), m(2, 3)]
 }
 
+/// `minors2` of double-double vectors, TwoProd by FMA when `FMA` (the same bits).
+#[inline(always)]
+pub fn minors2_g<const FMA: bool>(u: &Vec4, v: &Vec4) -> [DD; 6] {
+    let m = |i: usize, j: usize| mul_dd_g::<FMA>(u[i], v[j]) - mul_dd_g::<FMA>(u[j], v[i]);
+    [m(0, 1), m(0, 2), m(0, 3), m(1, 2), m(1, 3), m(2, 3)]
+}
+
 /// w_mu = eps_{mu a b c} u^a v^b w^c (a covector, lower index), by expansion
 /// of det[delta_mu; u; v; w] along its first row.
 pub fn eps3(u: &Vec4, v: &Vec4, w: &Vec4) -> Vec4 {
-    eps3_minors(u, &minors2(v, w))
+    eps3_minors_g::<false>(u, &minors2(v, w))
 }
 
-/// `eps3(u, v, w)` from the minors m = minors2(v, w).
-pub fn eps3_minors(u: &Vec4, m: &[DD; 6]) -> Vec4 {
+/// `eps3(u, v, w)` from the minors m = minors2(v, w); TwoProd by FMA when
+/// `FMA` (the same bits).
+#[inline(always)]
+pub fn eps3_minors_g<const FMA: bool>(u: &Vec4, m: &[DD; 6]) -> Vec4 {
     // 3x3 determinant of rows (u, v, w) restricted to columns (p, q, r), p<q<r
-    let d = |p: usize, q: usize, r: usize, mqr: DD, mpr: DD, mpq: DD| u[p] * mqr - u[q] * mpr + u[r] * mpq;
+    let x = mul_dd_g::<FMA>;
+    let d = |p: usize, q: usize, r: usize, mqr: DD, mpr: DD, mpq: DD| x(u[p], mqr) - x(u[q], mpr) + x(u[r], mpq);
     let (m01, m02, m03, m12, m13, m23) = (m[0], m[1], m[2], m[3], m[4], m[5]);
     [
         d(1, 2, 3, m23, m13, m12),

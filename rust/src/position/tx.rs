@@ -25,9 +25,11 @@
 //! roots. Roots are returned in the order [sign J = +1, sign J = -1]
 //! (checked against an mpmath determinant in tests/reference.py).
 
-use super::minkowski::{add, eps3_minors, eps_basis_bivector, eta, euclid2, flip_time, is_finite, minors2, scale, sub};
+use super::minkowski::{add, eps3_minors_g, eps_basis_bivector, eta_g, euclid2, flip_time, is_finite, minors2_g, scale_g, sub};
 use super::status::Status;
+use crate::dd::fma_path::mul_dd_g;
 use crate::dd::DD;
+use crate::rk::lincomb::has_fma;
 use crate::worldline::Vec4;
 
 /// |chi|_E below this times |e_1|_E |e_2|_E |e_3|_E: chi is zero (the four
@@ -76,8 +78,27 @@ fn is_admissible(y: &Vec4, e: &[Vec4; 3]) -> bool {
     is_finite(y) && y[0].hi >= 0.0 && e.iter().all(|ea| (y[0] - ea[0]).hi >= 0.0)
 }
 
-/// Both solutions of eta(x - g_A, x - g_A) = 0, A = 1..4.
+/// Both solutions of eta(x - g_A, x - g_A) = 0, A = 1..4. The same bits
+/// on every CPU; TwoProd by FMA where the CPU has one.
 pub fn locate(g: &[Vec4; 4]) -> Location {
+    #[cfg(target_arch = "x86_64")]
+    if has_fma() {
+        // SAFETY: the CPU supports FMA (checked just above).
+        return unsafe { locate_fma(g) };
+    }
+    locate_g::<false>(g)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma")]
+unsafe fn locate_fma(g: &[Vec4; 4]) -> Location {
+    locate_g::<true>(g)
+}
+
+#[inline(always)]
+fn locate_g<const FMA: bool>(g: &[Vec4; 4]) -> Location {
+    let (minors2, eps3_minors, eta, scale) = (minors2_g::<FMA>, eps3_minors_g::<FMA>, eta_g::<FMA>, scale_g::<FMA>);
+    let m = mul_dd_g::<FMA>;
     if !g.iter().all(is_finite) {
         return Location::failed(Status::NotFinite, 0);
     }
@@ -97,7 +118,7 @@ pub fn locate(g: &[Vec4; 4]) -> Location {
     let k = (0..4).fold(0, |m, i| if chi_low[i].abs() > chi_low[m].abs() { i } else { m });
     // H as a bivector: sum_cyc Omega_a (e_b ^ e_c), in minors order
     let (m31, m12) = (minors2(&e[2], &e[0]), minors2(&e[0], &e[1]));
-    let h: [DD; 6] = std::array::from_fn(|i| m23[i] * omega[0] + m31[i] * omega[1] + m12[i] * omega[2]);
+    let h: [DD; 6] = std::array::from_fn(|i| m(m23[i], omega[0]) + m(m31[i], omega[1]) + m(m12[i], omega[2]));
     // y_*_nu = -eps_{nu k r s} H^{rs} / chi_k  (xi = e_k)
     let y_low = eps_basis_bivector(k, &h);
     let y_star = flip_time(&scale(&y_low, -(DD::ONE / chi_low[k])));
@@ -107,7 +128,7 @@ pub fn locate(g: &[Vec4; 4]) -> Location {
     let c = eta(&y_star, &y_star);
     let null = a.hi.abs() <= CHI_NULL_REL * chi_e2;
     let chi_class = if null { 0 } else if a.hi < 0.0 { -1 } else { 1 };
-    let mut delta = b * b - a * c;
+    let mut delta = m(b, b) - m(a, c);
     let noise = (b.hi * b.hi + (a.hi * c.hi).abs()) * DELTA_REL;
     if delta.hi.abs() <= noise {
         delta = DD::ZERO;
@@ -186,5 +207,33 @@ pub fn choose(loc: &Location, rule: &RootRule) -> (Vec4, Status) {
                 }
             }
         },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Oracle: the plain (no FMA) copy of the same code. The dispatched
+    /// call must give its bits, roots and flags, on configurations from
+    /// well-conditioned to nearly degenerate (emissions almost coplanar).
+    #[test]
+    fn locate_fma_path_has_the_plain_bits() {
+        let mut s = 0.318_f64;
+        let mut next = || {
+            s = (s * 3.7 + 0.123).fract();
+            s - 0.5
+        };
+        for i in 0..3000 {
+            let flat = if i % 3 == 0 { 10f64.powi(-(i % 12)) } else { 1.0 };
+            let g: [Vec4; 4] = std::array::from_fn(|_| {
+                let t = DD::from_f64(2e13 + 1e7 * next()) + DD::from_f64(1e-4 * next());
+                [t, DD::from_f64(3e7 * next()), DD::from_f64(3e7 * next()), DD::from_f64(3e7 * next() * flat)]
+            });
+            let (a, b) = (locate(&g), locate_g::<false>(&g));
+            let bits = |l: &Location| l.roots.map(|r| r.map(|c| (c.hi.to_bits(), c.lo.to_bits())));
+            assert_eq!(bits(&a), bits(&b), "configuration {i}");
+            assert_eq!((a.admissible, a.chi_class, a.double_root, a.base), (b.admissible, b.chi_class, b.double_root, b.base));
+        }
     }
 }
