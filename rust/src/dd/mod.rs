@@ -10,7 +10,8 @@
 //!
 //! Files: eft.rs (TwoSum, FastTwoSum, TwoProd), ops.rs (+ - * and
 //! operators), div.rs (the divisions), explog.rs (exp, ln, ldexp), trig.rs
-//! (sin_cos, atan2), sample.rs (deterministic operands for tests/timing).
+//! (sin_cos, atan2), trig_table.rs (sin_cos below 1e5 rad), sample.rs
+//! (deterministic operands for tests/timing).
 //!
 //! Non-finite values: NaN in gives NaN out; inf in gives inf or NaN as in
 //! IEEE arithmetic (exceptions: the exact limits exp(-inf) = 0 and atan2
@@ -24,6 +25,7 @@ pub mod fma_path;
 mod ops;
 mod sample;
 mod trig;
+mod trig_table;
 
 pub use div::{div_dd_alg17, div_dd_alg18, div_dd_long};
 pub use eft::{fast_two_sum, two_prod, two_sum};

@@ -1,4 +1,6 @@
-//! sin/cos (together) and atan2 in double-double.
+//! sin/cos (together) and atan2 in double-double. Arguments below ~1e5
+//! rad take the table-driven path of trig_table.rs; this file has the
+//! general path (and the one next to zeros of the result):
 //!
 //! sin_cos: x = k pi/2 + r with a four-part pi/2 and exact products k*c_i
 //! (exact for the whole documented domain), then r = j pi/16 + b with
@@ -102,7 +104,7 @@ fn sin_cos_small<const FMA: bool>(b: DD) -> (DD, DD) {
 /// subtracting 1.5 * 2^52: no libm call (`f64::round` is one without SSE4.1).
 /// Either neighbour of a tie serves the reductions below.
 #[inline(always)]
-fn round_nearest(x: f64) -> f64 {
+pub(super) fn round_nearest(x: f64) -> f64 {
     const M: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
     (x + M) - M
 }
@@ -180,6 +182,9 @@ impl DD {
 
     #[inline(always)]
     fn sin_cos_impl<const FMA: bool>(self) -> (DD, DD) {
+        if let Some(r) = super::trig_table::sin_cos_fast::<FMA>(self) {
+            return r;
+        }
         if self.hi.is_nan() || self.hi.abs() > SIN_COS_MAX_ARG {
             return (DD::NAN, DD::NAN);
         }
