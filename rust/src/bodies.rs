@@ -216,6 +216,17 @@ impl BodiesSolution {
         }
     }
 
+    /// Which piece of the Earth's interpolant covers coordinate time t:
+    /// Some(0) throughout without bodies (the Earth stays at the origin),
+    /// None outside the span. Two times with the same piece see one
+    /// polynomial (no step boundary between them).
+    pub fn earth_piece(&self, t: DD) -> Option<usize> {
+        match &self.table {
+            Some(tab) => tab.step_of(t),
+            None => (t >= DD::ZERO && t <= self.t_end).then_some(0),
+        }
+    }
+
     /// State as a fixed array (unused tail zero).
     pub fn state(&self, t: DD) -> Result<[DD; 6 * MAX_BODIES], RkError> {
         let mut buf = [DD::ZERO; 6 * MAX_BODIES];

@@ -107,15 +107,21 @@ impl PositionTable {
         PositionTable { n, times, data }
     }
 
+    /// Index of the step whose closed interval holds t (the last step for
+    /// its end time), None outside the span: the same step `eval_into` uses.
+    pub fn step_of(&self, t: DD) -> Option<usize> {
+        let last = self.times.len() - 1;
+        if !(t >= self.times[0] && t <= self.times[last]) {
+            return None;
+        }
+        Some((self.times.partition_point(|&x| x <= t) - 1).min(last - 1))
+    }
+
     /// The first out.len() (<= 3n) position components at t (x, y, z per
     /// body, so 3 = the Earth alone); false outside the span. Each component
     /// is its own Horner chain: a prefix has the same bits as the full call.
     pub fn eval_into(&self, t: DD, out: &mut [DD]) -> bool {
-        let last = self.times.len() - 1;
-        if !(t >= self.times[0] && t <= self.times[last]) {
-            return false;
-        }
-        let i = (self.times.partition_point(|&x| x <= t) - 1).min(last - 1);
+        let Some(i) = self.step_of(t) else { return false };
         let theta = (t - self.times[i]) / (self.times[i + 1] - self.times[i]);
         let m = 3 * self.n;
         let k = out.len().min(m);

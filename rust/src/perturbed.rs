@@ -99,7 +99,8 @@ pub struct PerturbedWorldLine {
 impl PerturbedWorldLine {
     /// The world line of an integrated satellite, with its float64 guess table.
     fn new(sat: Solution, bodies: Arc<BodiesSolution>) -> PerturbedWorldLine {
-        let positions = SatPositions::build(&sat);
+        let earth = |t: DD| Some((bodies.earth_position(t)?, bodies.earth_piece(t)?));
+        let positions = SatPositions::build(&sat, &earth);
         let mut line = PerturbedWorldLine { sat, bodies, guess: None, positions };
         let (a, b) = line.span();
         line.guess = GuessTable::build((a.to_f64(), b.to_f64()), |tau| {
@@ -153,13 +154,17 @@ impl WorldLine for PerturbedWorldLine {
     }
 
     /// X as in `event`, from positions-only re-expressions of the same
-    /// interpolants (the satellite's in `perturbed_table.rs`, the Earth's
-    /// from the bodies' positions table): equal to `event`'s X up to
-    /// double-double rounding of the refits, no four-velocity.
+    /// interpolants (`perturbed_table.rs`: the geocentric satellite itself,
+    /// or on a step that straddles a bodies' step the barycentric one minus
+    /// the Earth from the bodies' positions table): equal to `event`'s X up
+    /// to double-double rounding of the refits, no four-velocity.
     fn position(&self, tau: DD) -> Result<Vec4, EvalError> {
         check_span(tau, self.span())?;
         let y = match &self.positions {
-            Some(p) => p.eval(tau).ok_or(EvalError::OutsideSpan)?,
+            Some(p) => match p.eval(tau).ok_or(EvalError::OutsideSpan)? {
+                (y, true) => return Ok(y),
+                (y, false) => y,
+            },
             None => {
                 let y = self.raw_state(tau)?;
                 [y[0], y[1], y[2], y[3]]
@@ -274,6 +279,27 @@ mod tests {
         let bodies = Arc::new(BodiesSolution::integrate(&[(Body::Moon, moon)], t_end, 1e-20).unwrap());
         let run = integrate_satellite(bodies, Case::parse("moon").unwrap(), &orbit, 0.5, 1e-20).unwrap();
         let line = &run.line;
+        // inside every step of the positions table, of both kinds (here 166
+        // geocentric steps and 18 that straddle a step of the Moon's
+        // integration, where the Earth is subtracted at evaluation)
+        let mut kinds = [0, 0];
+        for (t0, t1, geo) in line.positions.as_ref().unwrap().steps() {
+            kinds[geo as usize] += 1;
+            for th in [0.0, 0.131, 0.5, 0.777, 0.999] {
+                let tau = t0 + (t1 - t0) * th;
+                let (x, p) = (line.event(tau).unwrap().0, line.position(tau).unwrap());
+                for k in 0..4 {
+                    // t: measured 3.1e-27 h (1.3e-16 m on steps of h =
+                    // 2.4e10 m), consistent with the rounding of the dense output in
+                    // t (sum b_j(theta) k_j with k ~ 1, ~250 u^2 of the step),
+                    // budget 1e-26 h; x, y, z: measured <= 1.5e-21 m, budget 1e-17 m
+                    let tol = if k == 0 { 1e-17 + 1e-26 * (t1 - t0).hi } else { 1e-17 };
+                    let err = (p[k] - x[k]).abs().hi;
+                    assert!(err < tol, "x[{k}] at tau {} (geocentric step {geo}): {err:e} m", tau.hi);
+                }
+            }
+        }
+        assert!(kinds[0] > 0 && kinds[1] > kinds[0], "steps by kind {kinds:?}");
         let (a, b) = line.span();
         for i in 0..=40 {
             let tau = a + (b - a) * (i as f64 / 40.0);

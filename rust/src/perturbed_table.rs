@@ -1,5 +1,14 @@
-//! The satellite's own position (t, x, y, z) per accepted step, in Newton
-//! form, for the positions-only evaluation TX needs.
+//! The satellite's geocentric position (t, x, y, z) per accepted step, in
+//! Newton form, for the positions-only evaluation TX needs.
+//!
+//! On a step whose coordinate-time range lies inside one piece of the
+//! Earth's interpolant (all but the few steps that straddle a bodies' step
+//! boundary) the table holds x_sat - x_E(t) itself, so an evaluation skips
+//! the Earth. The difference of the two interpolants is as smooth as they
+//! are: the Earth's motion varies on ~5e6 s (the year; the Moon's pull on
+//! ~4e5 s), so its degree-9 interpolation error over a step of minutes is
+//! below 1e-30 m. On a straddling step the table holds the barycentric
+//! x_sat and the caller subtracts x_E(t), as the full evaluation does.
 //!
 //! The engine's dense output is a degree-9 polynomial in theta = (tau -
 //! tau_i)/h on each step, over all 8 state components. Sampling its first
@@ -46,6 +55,8 @@ fn nodes() -> [DD; N] {
 
 pub struct SatPositions {
     times: Vec<DD>,
+    /// Per step: whether it holds geocentric positions (else barycentric).
+    geocentric: Vec<bool>,
     nodes: [DD; N],
     /// Per step: the step state, then the divided differences 1..N of the
     /// 4 components' change from it (order-major).
@@ -53,8 +64,10 @@ pub struct SatPositions {
 }
 
 impl SatPositions {
-    /// From a dense solution whose first four components are (t, x, y, z).
-    pub fn build(sol: &Solution) -> Option<SatPositions> {
+    /// From a dense solution whose first four components are (t, x, y, z)
+    /// (barycentric); `earth(t)` gives the Earth's position and the piece of
+    /// its interpolant at coordinate time t (None outside its span).
+    pub fn build(sol: &Solution, earth: &dyn Fn(DD) -> Option<([DD; 3], usize)>) -> Option<SatPositions> {
         if !sol.has_dense_output() || sol.dim() < COMPONENTS {
             return None;
         }
@@ -62,6 +75,7 @@ impl SatPositions {
         let steps = sol.steps();
         let times: Vec<DD> = (0..=steps).map(|i| sol.step_time(i)).collect();
         let mut coef = Vec::with_capacity(steps * N);
+        let mut geocentric = Vec::with_capacity(steps);
         let mut y = vec![DD::ZERO; sol.dim()];
         for i in 0..steps {
             let h = times[i + 1] - times[i];
@@ -78,6 +92,18 @@ impl SatPositions {
                 sol.eval_into(t, &mut y).ok()?;
                 row.copy_from_slice(&y[..COMPONENTS]);
             }
+            // node 0 is theta = 0; the step end is one of the others
+            let end = a.iter().zip(th.iter()).find(|(_, &t)| t == DD::ONE)?.0[0];
+            let geo = earth(a[0][0])?.1 == earth(end)?.1;
+            if geo {
+                for row in a.iter_mut() {
+                    let e = earth(row[0])?.0;
+                    for k in 0..3 {
+                        row[1 + k] -= e[k];
+                    }
+                }
+            }
+            geocentric.push(geo);
             // differences from the step state: rounding relative to the
             // change over the step, not to |t| (~1e13 m)
             let y0 = a[0];
@@ -98,12 +124,18 @@ impl SatPositions {
             a[0] = y0;
             coef.extend_from_slice(&a);
         }
-        Some(SatPositions { times, nodes: th, coef })
+        Some(SatPositions { times, geocentric, nodes: th, coef })
     }
 
-    /// (t, x, y, z) at tau inside the span (the caller checks it). The
+    /// Per accepted step: (start tau, end tau, holds geocentric positions).
+    pub fn steps(&self) -> impl Iterator<Item = (DD, DD, bool)> + '_ {
+        self.geocentric.iter().enumerate().map(|(i, &g)| (self.times[i], self.times[i + 1], g))
+    }
+
+    /// (t, x, y, z) at tau inside the span (the caller checks it), and
+    /// whether it is geocentric (else the caller subtracts x_E(t)). The
     /// same bits on every CPU; TwoProd by FMA where the CPU has one.
-    pub fn eval(&self, tau: DD) -> Option<[DD; COMPONENTS]> {
+    pub fn eval(&self, tau: DD) -> Option<([DD; COMPONENTS], bool)> {
         #[cfg(target_arch = "x86_64")]
         if has_fma() {
             // SAFETY: the CPU supports FMA (checked just above).
@@ -114,20 +146,21 @@ impl SatPositions {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "fma")]
-    unsafe fn eval_fma(&self, tau: DD) -> Option<[DD; COMPONENTS]> {
+    unsafe fn eval_fma(&self, tau: DD) -> Option<([DD; COMPONENTS], bool)> {
         self.eval_impl::<true>(tau)
     }
 
     #[inline(always)]
-    fn eval_impl<const FMA: bool>(&self, tau: DD) -> Option<[DD; COMPONENTS]> {
+    fn eval_impl<const FMA: bool>(&self, tau: DD) -> Option<([DD; COMPONENTS], bool)> {
         let last = self.times.len() - 1;
         if !(tau >= self.times[0] && tau <= self.times[last]) {
             return None;
         }
         let i = (self.times.partition_point(|&x| x <= tau) - 1).min(last - 1);
         let a = &self.coef[i * N..(i + 1) * N];
+        let geo = self.geocentric[i];
         if tau == self.times[i] {
-            return Some(a[0]);
+            return Some((a[0], geo));
         }
         let theta = (tau - self.times[i]) / (self.times[i + 1] - self.times[i]);
         let mut p = a[N - 1];
@@ -138,6 +171,6 @@ impl SatPositions {
             }
         }
         // node 0 is theta = 0, where the difference from the state vanishes
-        Some(std::array::from_fn(|c| a[0][c] + mul_dd_g::<FMA>(theta, p[c])))
+        Some((std::array::from_fn(|c| a[0][c] + mul_dd_g::<FMA>(theta, p[c])), geo))
     }
 }
