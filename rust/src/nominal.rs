@@ -97,12 +97,25 @@ impl NominalWorldLine {
     #[inline(always)]
     fn eval_impl<const FMA: bool>(&self, tau: DD) -> (Vec4, Vec4) {
         let m = mul_dd_g::<FMA>;
-        let (sa, ca) = (self.orbit.a0 + m(self.rate, tau)).sin_cos();
-        let (p, q, rp, rq) = (&self.p, &self.q, &self.rp, &self.rq);
-        let x = [m(ca, p[0]) + m(sa, q[0]), m(ca, p[1]) + m(sa, q[1]), m(sa, q[2])];
+        let (x, sa, ca) = self.position_sc::<FMA>(tau);
+        let (rp, rq) = (&self.rp, &self.rq);
         // dX/dtau = rate dX/da
-        let u = [m(ca, rq[0]) - m(sa, rp[0]), m(ca, rq[1]) - m(sa, rp[1]), m(ca, rq[2])];
-        ([m(self.gamma, tau), x[0], x[1], x[2]], [self.gamma, u[0], u[1], u[2]])
+        (x, [self.gamma, m(ca, rq[0]) - m(sa, rp[0]), m(ca, rq[1]) - m(sa, rp[1]), m(ca, rq[2])])
+    }
+
+    /// X(tau) and (sin a, cos a).
+    #[inline(always)]
+    fn position_sc<const FMA: bool>(&self, tau: DD) -> (Vec4, DD, DD) {
+        let m = mul_dd_g::<FMA>;
+        let (sa, ca) = (self.orbit.a0 + m(self.rate, tau)).sin_cos();
+        let (p, q) = (&self.p, &self.q);
+        ([m(self.gamma, tau), m(ca, p[0]) + m(sa, q[0]), m(ca, p[1]) + m(sa, q[1]), m(sa, q[2])], sa, ca)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "fma")]
+    unsafe fn position_fma(&self, tau: DD) -> Vec4 {
+        self.position_sc::<true>(tau).0
     }
 
     /// X, U at tau = from + d from (x0, u0) = eval(from), for |rate d| <=
@@ -143,6 +156,20 @@ impl WorldLine for NominalWorldLine {
             return Err(EvalError::NotFinite);
         }
         Ok(self.eval(tau))
+    }
+
+    /// X alone: the orbit-plane combination without the four-velocity
+    /// (the same bits as `event`'s X).
+    fn position(&self, tau: DD) -> Result<Vec4, EvalError> {
+        if !tau.is_finite() {
+            return Err(EvalError::NotFinite);
+        }
+        #[cfg(target_arch = "x86_64")]
+        if has_fma() {
+            // SAFETY: the CPU supports FMA (checked just above).
+            return Ok(unsafe { self.position_fma(tau) });
+        }
+        Ok(self.position_sc::<false>(tau).0)
     }
 
     /// A rotation of (x0, u0) when tau is within `NEAR_MAX_RAD` of phase
@@ -258,6 +285,18 @@ mod tests {
         let v = norm3(&u);
         let expect = wl.omega_per_m * wl.gamma * wl.orbit.radius_m;
         assert!(((v - expect) / expect).hi.abs() < 1e-30);
+    }
+
+    /// Oracle: `event`. The positions-only evaluation has its bits.
+    #[test]
+    fn position_has_the_bits_of_event() {
+        let wl = NominalWorldLine::new(Constellation::Galileo.orbit(20, false).unwrap());
+        for i in 0..200 {
+            let tau = DD::from_f64(i as f64 * 1.7e11 - 3e12) + 1e-7 * i as f64;
+            let (x, p) = (wl.event(tau).unwrap().0, wl.position(tau).unwrap());
+            assert_eq!(x.map(|c| (c.hi.to_bits(), c.lo.to_bits())), p.map(|c| (c.hi.to_bits(), c.lo.to_bits())));
+        }
+        assert_eq!(wl.position(DD::from_f64(f64::INFINITY)).unwrap_err(), EvalError::NotFinite);
     }
 
     /// Oracle: a fresh evaluation at the same tau. Stepping from a nearby

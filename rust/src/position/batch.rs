@@ -116,7 +116,7 @@ pub fn u_error(event: &Vec4, xt_lines: &Lines, tx_lines: &Lines) -> UError {
         return UError { tau, fix, delta_d: DD::NAN, delta_t: DD::NAN, jacobian_xt: nan, vt_xt: nan, status: bad.status };
     }
     // J from the last XT iterate carried to tau (see Emission::last)
-    let geo = geometry(event, &[ems[0].last, ems[1].last, ems[2].last, ems[3].last]);
+    let geo = geometry(event, &[ems[0].last(), ems[1].last(), ems[2].last(), ems[3].last()]);
     let fix = fix_from(emission_positions(tx_lines, &tau), &rule);
     let d = sub(&fix.event, event);
     let delta_d = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();

@@ -38,14 +38,26 @@ pub struct Emission {
     pub status: Status,
     /// World-line evaluations used (float64 and double-double).
     pub evals: u8,
-    /// X and U of the last evaluated iterate, X carried to `tau` by one
-    /// first-order step: enough for f64 diagnostics such as the Jacobian.
-    pub last: (Vec4, Vec4),
+    /// The last evaluated iterate: its proper time, X and U.
+    at: DD,
+    x: Vec4,
+    u: Vec4,
 }
 
 impl Emission {
     fn fail(status: Status, evals: usize) -> Emission {
-        Emission { tau: DD::NAN, status, evals: evals as u8, last: ([DD::NAN; 4], [DD::NAN; 4]) }
+        let nan = [DD::NAN; 4];
+        Emission { tau: DD::NAN, status, evals: evals as u8, at: DD::NAN, x: nan, u: nan }
+    }
+
+    /// X and U of the last evaluated iterate, X carried to `tau` by one
+    /// first-order step X + U (tau - at): enough for float64 diagnostics
+    /// such as the Jacobian. The final step is up to ~1e-2 m (the float64
+    /// rounding of the opening), so the neglected curvature term is ~1e-20 m.
+    pub fn last(&self) -> (Vec4, Vec4) {
+        let d = self.tau - self.at;
+        let (x, u) = (&self.x, &self.u);
+        ([x[0] + u[0] * d, x[1] + u[1] * d, x[2] + u[2] * d, x[3] + u[3] * d], *u)
     }
 }
 
@@ -121,15 +133,9 @@ pub fn emission_time(line: &dyn WorldLine, event: &Vec4) -> Emission {
         };
         prev = Some((tau, x, u));
         evals += 1;
-        // a converged root one tolerance beyond an end of the span is that
-        // end; X moved to the returned tau by one Taylor step X + U (t - tau):
-        // the final step is up to ~1e-2 m (float64 rounding of the opening),
-        // the neglected curvature term ~1e-20 m
+        // a converged root one tolerance beyond an end of the span is that end
         let done = |t: DD| {
-            let t = t.max(s0).min(s1);
-            let d = t - tau;
-            let xt = [x[0] + u[0] * d, x[1] + u[1] * d, x[2] + u[2] * d, x[3] + u[3] * d];
-            Emission { tau: t, status: Status::Ok, evals: evals.min(255) as u8, last: (xt, u) }
+            Emission { tau: t.max(s0).min(s1), status: Status::Ok, evals: evals.min(255) as u8, at: tau, x, u }
         };
         let (f, df) = residual(event, &x, &u);
         if !f.is_finite() || !df.is_finite() {
