@@ -13,7 +13,8 @@
 use crate::bodies::{BodiesSolution, MAX_BODIES};
 use crate::constants::{J2_EARTH, R_EARTH_M};
 use crate::dd::{div_dd_alg17, DD};
-use crate::rk::lincomb::{dot, has_fma, mul};
+use crate::dd::fma_path::fma_dispatch;
+use crate::rk::lincomb::{dot, mul};
 use crate::rk::OdeSystem;
 use std::ops::Range;
 
@@ -65,18 +66,7 @@ impl Potential {
 
     /// (phi, grad phi) at x; `body_pos` holds (x, y, z) of each body.
     pub fn eval(&self, x: &[DD], body_pos: &[DD]) -> (DD, [DD; 3]) {
-        #[cfg(target_arch = "x86_64")]
-        if has_fma() {
-            // SAFETY: the CPU supports FMA (checked just above).
-            return unsafe { self.eval_fma(x, body_pos) };
-        }
-        self.eval_impl::<false>(x, body_pos)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "fma")]
-    unsafe fn eval_fma(&self, x: &[DD], body_pos: &[DD]) -> (DD, [DD; 3]) {
-        self.eval_impl::<true>(x, body_pos)
+        fma_dispatch!(Potential::eval_impl(me: &Potential = self, x: &[DD] = x, body_pos: &[DD] = body_pos) -> (DD, [DD; 3]))
     }
 
     /// The dot products (r^2, the gradient's sums over bodies) in the Dot2
@@ -156,12 +146,6 @@ impl<'a> Geodesic<'a> {
         Some((DD::ONE + phi) * uu - (DD::ONE - phi) * y[4] * y[4] + DD::ONE)
     }
 
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "fma")]
-    unsafe fn rhs_fma(&self, y: &[DD], dydt: &mut [DD]) {
-        self.rhs_impl::<true>(y, dydt);
-    }
-
     /// The right-hand side, its dot products in the Dot2 form (`FMA` as in
     /// `Potential::eval_impl`).
     #[inline(always)]
@@ -200,13 +184,7 @@ impl OdeSystem for Geodesic<'_> {
     }
 
     fn rhs(&self, _tau: DD, y: &[DD], dydt: &mut [DD]) {
-        #[cfg(target_arch = "x86_64")]
-        if has_fma() {
-            // SAFETY: the CPU supports FMA (checked just above).
-            unsafe { self.rhs_fma(y, dydt) };
-            return;
-        }
-        self.rhs_impl::<false>(y, dydt);
+        fma_dispatch!(Geodesic::rhs_impl(me: &Geodesic<'_> = self, y: &[DD] = y, dydt: &mut [DD] = dydt) -> ())
     }
 
     /// t, the position 3-vector, u0 and the spatial velocity 3-vector.

@@ -9,9 +9,8 @@
 //!   Omega = sqrt(GM/R^3),  gamma = (1 - 3 GM/R)^(-1/2)   (c = 1).
 
 use crate::constants::{deg, gm_m, GM_EARTH_M3_S2};
-use crate::dd::fma_path::mul_dd_g;
+use crate::dd::fma_path::{fma_dispatch, mul_dd_g};
 use crate::dd::DD;
-use crate::rk::lincomb::has_fma;
 use crate::worldline::{EvalError, Vec4, WorldLine};
 
 /// One circular orbit, fully specified.
@@ -80,18 +79,7 @@ impl NominalWorldLine {
     /// X(tau), U(tau) without span checks (the span is unbounded). The
     /// same bits on every CPU; TwoProd by FMA where the CPU has one.
     pub fn eval(&self, tau: DD) -> (Vec4, Vec4) {
-        #[cfg(target_arch = "x86_64")]
-        if has_fma() {
-            // SAFETY: the CPU supports FMA (checked just above).
-            return unsafe { self.eval_fma(tau) };
-        }
-        self.eval_impl::<false>(tau)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "fma")]
-    unsafe fn eval_fma(&self, tau: DD) -> (Vec4, Vec4) {
-        self.eval_impl::<true>(tau)
+        fma_dispatch!(NominalWorldLine::eval_impl(me: &NominalWorldLine = self, tau: DD = tau) -> (Vec4, Vec4))
     }
 
     #[inline(always)]
@@ -112,10 +100,9 @@ impl NominalWorldLine {
         ([m(self.gamma, tau), m(ca, p[0]) + m(sa, q[0]), m(ca, p[1]) + m(sa, q[1]), m(sa, q[2])], sa, ca)
     }
 
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "fma")]
-    unsafe fn position_fma(&self, tau: DD) -> Vec4 {
-        self.position_sc::<true>(tau).0
+    #[inline(always)]
+    fn position_impl<const FMA: bool>(&self, tau: DD) -> Vec4 {
+        self.position_sc::<FMA>(tau).0
     }
 
     /// X, U at tau = from + d from (x0, u0) = eval(from), for |rate d| <=
@@ -138,12 +125,6 @@ impl NominalWorldLine {
         }
         (x, u)
     }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "fma")]
-    unsafe fn step_fma(&self, tau: DD, d: DD, da: f64, x0: &Vec4, u0: &Vec4) -> (Vec4, Vec4) {
-        self.step_impl::<true>(tau, d, da, x0, u0)
-    }
 }
 
 impl WorldLine for NominalWorldLine {
@@ -164,12 +145,7 @@ impl WorldLine for NominalWorldLine {
         if !tau.is_finite() {
             return Err(EvalError::NotFinite);
         }
-        #[cfg(target_arch = "x86_64")]
-        if has_fma() {
-            // SAFETY: the CPU supports FMA (checked just above).
-            return Ok(unsafe { self.position_fma(tau) });
-        }
-        Ok(self.position_sc::<false>(tau).0)
+        Ok(fma_dispatch!(NominalWorldLine::position_impl(me: &NominalWorldLine = self, tau: DD = tau) -> Vec4))
     }
 
     /// A rotation of (x0, u0) when tau is within `NEAR_MAX_RAD` of phase
@@ -184,12 +160,8 @@ impl WorldLine for NominalWorldLine {
         if !(da.abs() <= NEAR_MAX_RAD) || !x0.iter().chain(u0).all(|c| c.is_finite()) {
             return Ok(self.eval(tau));
         }
-        #[cfg(target_arch = "x86_64")]
-        if has_fma() {
-            // SAFETY: the CPU supports FMA (checked just above).
-            return Ok(unsafe { self.step_fma(tau, d, da, x0, u0) });
-        }
-        Ok(self.step_impl::<false>(tau, d, da, x0, u0))
+        Ok(fma_dispatch!(NominalWorldLine::step_impl(me: &NominalWorldLine = self, tau: DD = tau, d: DD = d, da: f64 = da,
+            x0: &Vec4 = x0, u0: &Vec4 = u0) -> (Vec4, Vec4)))
     }
 
     /// The same formulas in float64 (first guesses for XT).

@@ -14,7 +14,7 @@ use crate::perturbed_guess::GuessTable;
 use crate::perturbed_table::SatPositions;
 use crate::rk::{integrate, RkError, RkOptions, RkStats, Solution};
 use crate::worldline::{check_span, EvalError, Vec4, WorldLine};
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 use std::time::Instant;
 
 /// Valid relative tolerances of the satellite integration (the engine's).
@@ -90,24 +90,42 @@ pub fn bodies_t_end_m(orbits: &[CircularOrbit], periods: f64) -> DD {
 pub struct PerturbedWorldLine {
     sat: Solution,
     bodies: Arc<BodiesSolution>,
-    /// float64 first guesses for XT (None only if sampling failed).
-    guess: Option<GuessTable>,
+    /// float64 first guesses for XT (None only if sampling failed); this
+    /// and `positions` are built on first use, so an orbit run that never
+    /// positions does not pay for them.
+    guess: OnceLock<Option<GuessTable>>,
     /// The satellite's (t, x, y, z) alone, for `position`.
-    positions: Option<SatPositions>,
+    positions: OnceLock<Option<SatPositions>>,
 }
 
 impl PerturbedWorldLine {
-    /// The world line of an integrated satellite, with its float64 guess table.
+    /// The world line of an integrated satellite.
     fn new(sat: Solution, bodies: Arc<BodiesSolution>) -> PerturbedWorldLine {
-        let earth = |t: DD| Some((bodies.earth_position(t)?, bodies.earth_piece(t)?));
-        let positions = SatPositions::build(&sat, &earth);
-        let mut line = PerturbedWorldLine { sat, bodies, guess: None, positions };
-        let (a, b) = line.span();
-        line.guess = GuessTable::build((a.to_f64(), b.to_f64()), |tau| {
-            // the nodes' f64 times, clamped into the exact span
-            line.event(DD::from_f64(tau).max(a).min(b))
-        });
-        line
+        PerturbedWorldLine { sat, bodies, guess: OnceLock::new(), positions: OnceLock::new() }
+    }
+
+    /// The float64 guess table (XT's opening), built on first use.
+    fn guess(&self) -> Option<&GuessTable> {
+        self.guess
+            .get_or_init(|| {
+                let (a, b) = self.span();
+                GuessTable::build((a.to_f64(), b.to_f64()), |tau| {
+                    // the nodes' f64 times, clamped into the exact span
+                    self.event(DD::from_f64(tau).max(a).min(b))
+                })
+            })
+            .as_ref()
+    }
+
+    /// The positions-only table (TX), built on first use.
+    pub(crate) fn positions(&self) -> Option<&SatPositions> {
+        self.positions
+            .get_or_init(|| {
+                let bodies = &self.bodies;
+                let earth = |t: DD| Some((bodies.earth_position(t)?, bodies.earth_piece(t)?));
+                SatPositions::build(&self.sat, &earth)
+            })
+            .as_ref()
     }
 
     pub fn solution(&self) -> &Solution {
@@ -160,7 +178,7 @@ impl WorldLine for PerturbedWorldLine {
     /// to double-double rounding of the refits, no four-velocity.
     fn position(&self, tau: DD) -> Result<Vec4, EvalError> {
         check_span(tau, self.span())?;
-        let y = match &self.positions {
+        let y = match self.positions() {
             Some(p) => match p.eval(tau).ok_or(EvalError::OutsideSpan)? {
                 (y, true) => return Ok(y),
                 (y, false) => y,
@@ -175,7 +193,7 @@ impl WorldLine for PerturbedWorldLine {
     }
 
     fn event_f64(&self, tau: f64) -> Result<([f64; 4], [f64; 4]), EvalError> {
-        match &self.guess {
+        match self.guess() {
             Some(g) => g.eval(tau),
             None => {
                 let (x, u) = self.event(DD::from_f64(tau))?;
@@ -283,7 +301,7 @@ mod tests {
         // geocentric steps and 18 that straddle a step of the Moon's
         // integration, where the Earth is subtracted at evaluation)
         let mut kinds = [0, 0];
-        for (t0, t1, geo) in line.positions.as_ref().unwrap().steps() {
+        for (t0, t1, geo) in line.positions().unwrap().steps() {
             kinds[geo as usize] += 1;
             for th in [0.0, 0.131, 0.5, 0.777, 0.999] {
                 let tau = t0 + (t1 - t0) * th;

@@ -22,7 +22,7 @@
 
 use crate::dd::fma_path::mul_dd_g;
 use crate::dd::DD;
-use crate::rk::lincomb::has_fma;
+use crate::dd::fma_path::fma_dispatch;
 use crate::rk::Solution;
 
 const N: usize = 10;
@@ -136,18 +136,7 @@ impl SatPositions {
     /// whether it is geocentric (else the caller subtracts x_E(t)). The
     /// same bits on every CPU; TwoProd by FMA where the CPU has one.
     pub fn eval(&self, tau: DD) -> Option<([DD; COMPONENTS], bool)> {
-        #[cfg(target_arch = "x86_64")]
-        if has_fma() {
-            // SAFETY: the CPU supports FMA (checked just above).
-            return unsafe { self.eval_fma(tau) };
-        }
-        self.eval_impl::<false>(tau)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "fma")]
-    unsafe fn eval_fma(&self, tau: DD) -> Option<([DD; COMPONENTS], bool)> {
-        self.eval_impl::<true>(tau)
+        fma_dispatch!(SatPositions::eval_impl(me: &SatPositions = self, tau: DD = tau) -> Option<([DD; COMPONENTS], bool)>)
     }
 
     #[inline(always)]

@@ -50,6 +50,34 @@ pub fn mul_f64_g<const FMA: bool>(x: DD, y: f64) -> DD {
     finish(zh, zl, || x.hi * y)
 }
 
+/// The run-time choice between a kernel's two copies: `f::<true>(args)`
+/// inside a function compiled with FMA where the CPU has it, else
+/// `f::<false>(args)`; both give the same bits (TwoProd is exact either
+/// way), only the speed differs. `f` is a path to a function generic over
+/// `const FMA: bool` marked `#[inline(always)]`, so its whole body is
+/// compiled into the FMA-enabled copy; each argument is given as
+/// `name: type = value` (the copy is a free function, so a method passes
+/// its receiver as an ordinary argument), e.g.
+///
+/// ```text
+/// fma_dispatch!(NominalWorldLine::eval_impl(me: &NominalWorldLine = self, tau: DD = tau) -> (Vec4, Vec4))
+/// ```
+macro_rules! fma_dispatch {
+    ($($f:ident)::+ ($($a:ident: $t:ty = $e:expr),* $(,)?) -> $r:ty) => {{
+        #[cfg_attr(target_arch = "x86_64", target_feature(enable = "fma"))]
+        unsafe fn fused($($a: $t),*) -> $r {
+            $($f)::+::<true>($($a),*)
+        }
+        if $crate::rk::lincomb::has_fma() {
+            // SAFETY: has_fma() is true only on a CPU with FMA.
+            unsafe { fused($($e),*) }
+        } else {
+            $($f)::+::<false>($($e),*)
+        }
+    }};
+}
+pub(crate) use fma_dispatch;
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -8,9 +8,8 @@
 //! atan2: one rotation by an f64 guess of the angle, then atan of the tiny
 //! remainder by its series.
 
-use super::fma_path::{mul_dd_g, mul_f64_g, two_prod_g};
+use super::fma_path::{fma_dispatch, mul_dd_g, mul_f64_g, two_prod_g};
 use super::DD;
-use crate::rk::lincomb::has_fma;
 use std::f64::consts::FRAC_PI_4;
 use std::sync::OnceLock;
 
@@ -165,19 +164,7 @@ impl DD {
     /// <= 32u^2 (about 3u^2 measured; docs/design.md). NaN for non-finite x
     /// or |x| > SIN_COS_MAX_ARG.
     pub fn sin_cos(self) -> (DD, DD) {
-        #[cfg(target_arch = "x86_64")]
-        if has_fma() {
-            // SAFETY: the CPU supports FMA (checked just above).
-            return unsafe { self.sin_cos_fma() };
-        }
-        self.sin_cos_impl::<false>()
-    }
-
-    /// `sin_cos` with TwoProd by FMA: the same bits, fewer flops.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "fma")]
-    unsafe fn sin_cos_fma(self) -> (DD, DD) {
-        self.sin_cos_impl::<true>()
+        fma_dispatch!(DD::sin_cos_impl(x: DD = self) -> (DD, DD))
     }
 
     #[inline(always)]

@@ -1,9 +1,8 @@
 //! Minkowski-space algebra on double-double four-vectors (t, x, y, z), c = 1,
 //! eta = diag(-1, 1, 1, 1), Levi-Civita eps_{0123} = +1.
 
-use crate::dd::fma_path::mul_dd_g;
+use crate::dd::fma_path::{fma_dispatch, mul_dd_g};
 use crate::dd::DD;
-use crate::rk::lincomb::has_fma;
 use crate::worldline::Vec4;
 use std::ops::{Add, Mul, Sub};
 
@@ -22,19 +21,7 @@ pub fn eta_g<const FMA: bool>(a: &Vec4, b: &Vec4) -> DD {
 /// Spatial dot product of the (x, y, z) parts.
 #[inline]
 pub fn dot3(a: &Vec4, b: &Vec4) -> DD {
-    #[cfg(target_arch = "x86_64")]
-    if has_fma() {
-        // SAFETY: the CPU supports FMA (checked just above).
-        return unsafe { dot3_fma(a, b) };
-    }
-    dot3_g::<false>(a, b)
-}
-
-/// `dot3` with TwoProd by FMA: the same bits (dd/fma_path.rs).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "fma")]
-unsafe fn dot3_fma(a: &Vec4, b: &Vec4) -> DD {
-    dot3_g::<true>(a, b)
+    fma_dispatch!(dot3_g(a: &Vec4 = a, b: &Vec4 = b) -> DD)
 }
 
 #[inline(always)]

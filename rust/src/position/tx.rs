@@ -27,9 +27,8 @@
 
 use super::minkowski::{add, eps3_minors_g, eps_basis_bivector, eta_g, euclid2, flip_time, is_finite, minors2_g, scale_g, sub};
 use super::status::Status;
-use crate::dd::fma_path::mul_dd_g;
+use crate::dd::fma_path::{fma_dispatch, mul_dd_g};
 use crate::dd::DD;
-use crate::rk::lincomb::has_fma;
 use crate::worldline::Vec4;
 
 /// |chi|_E below this times |e_1|_E |e_2|_E |e_3|_E: chi is zero (the four
@@ -81,18 +80,7 @@ fn is_admissible(y: &Vec4, e: &[Vec4; 3]) -> bool {
 /// Both solutions of eta(x - g_A, x - g_A) = 0, A = 1..4. The same bits
 /// on every CPU; TwoProd by FMA where the CPU has one.
 pub fn locate(g: &[Vec4; 4]) -> Location {
-    #[cfg(target_arch = "x86_64")]
-    if has_fma() {
-        // SAFETY: the CPU supports FMA (checked just above).
-        return unsafe { locate_fma(g) };
-    }
-    locate_g::<false>(g)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "fma")]
-unsafe fn locate_fma(g: &[Vec4; 4]) -> Location {
-    locate_g::<true>(g)
+    fma_dispatch!(locate_g(g: &[Vec4; 4] = g) -> Location)
 }
 
 #[inline(always)]
@@ -219,7 +207,7 @@ mod tests {
     /// well-conditioned to nearly degenerate (emissions almost coplanar).
     #[test]
     fn locate_fma_path_has_the_plain_bits() {
-        let mut s = 0.318_f64;
+        let mut s = 0.4142_f64;
         let mut next = || {
             s = (s * 3.7 + 0.123).fract();
             s - 0.5

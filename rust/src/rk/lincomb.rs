@@ -21,6 +21,7 @@
 //! (barring underflow of a product's rounding error below 2^-969, which the
 //! magnitudes integrated here never approach).
 
+use crate::dd::fma_path::fma_dispatch;
 use crate::dd::{two_sum, DD};
 
 /// Per-component accumulators of a linear combination.
@@ -44,13 +45,8 @@ impl Accumulator {
         base: Option<&[DD]>,
         out: &mut [DD],
     ) {
-        #[cfg(target_arch = "x86_64")]
-        if has_fma() {
-            // SAFETY: the CPU supports FMA (checked just above).
-            unsafe { combine_scaled_fma(&mut self.s, &mut self.c, (terms, vecs, h, base), out) };
-            return;
-        }
-        combine_scaled_impl::<false>(&mut self.s, &mut self.c, (terms, vecs, h, base), out);
+        fma_dispatch!(combine_scaled_impl(s: &mut [f64] = &mut self.s, c: &mut [f64] = &mut self.c,
+            job: Scaled<'_> = (terms, vecs, h, base), out: &mut [DD] = out) -> ())
     }
 }
 
@@ -59,13 +55,8 @@ impl Accumulator {
 /// base: out = base + p(theta).
 /// The powers of theta are shared by the components.
 pub fn poly_eval(base: &[DD], coeffs: &[DD], stride: usize, theta: DD, degree: usize, out: &mut [DD]) {
-    #[cfg(target_arch = "x86_64")]
-    if has_fma() {
-        // SAFETY: the CPU supports FMA (checked just above).
-        unsafe { poly_eval_fma(base, coeffs, stride, theta, degree, out) };
-        return;
-    }
-    poly_eval_impl::<false>(base, coeffs, stride, theta, degree, out);
+    fma_dispatch!(poly_eval_impl(base: &[DD] = base, coeffs: &[DD] = coeffs, stride: usize = stride, theta: DD = theta,
+        degree: usize = degree, out: &mut [DD] = out) -> ())
 }
 
 /// Components up to this many are accumulated on the stack.
@@ -125,18 +116,6 @@ fn combine_scaled_impl<const FMA: bool>(s: &mut [f64], c: &mut [f64], job: Scale
             None => inc,
         };
     }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "fma")]
-unsafe fn combine_scaled_fma(s: &mut [f64], c: &mut [f64], job: Scaled<'_>, out: &mut [DD]) {
-    combine_scaled_impl::<true>(s, c, job, out);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "fma")]
-unsafe fn poly_eval_fma(base: &[DD], coeffs: &[DD], stride: usize, theta: DD, degree: usize, out: &mut [DD]) {
-    poly_eval_impl::<true>(base, coeffs, stride, theta, degree, out);
 }
 
 /// Whether this CPU has FMA (std caches the detection).
@@ -242,8 +221,8 @@ mod tests {
                 let theta = next().abs();
                 let (mut a, mut b) = (vec![DD::ZERO; m], vec![DD::ZERO; m]);
                 poly_eval_impl::<false>(&base, &coeffs, m, theta, deg, &mut a);
-                // SAFETY: FMA support checked above.
-                unsafe { poly_eval_fma(&base, &coeffs, m, theta, deg, &mut b) };
+                // the dispatched call: the FMA copy on this CPU
+                poly_eval(&base, &coeffs, m, theta, deg, &mut b);
                 assert_eq!(a, b);
             }
             let vecs: Vec<Vec<DD>> = (0..16).map(|_| (0..m).map(|_| next()).collect()).collect();
@@ -251,8 +230,7 @@ mod tests {
             let (h, mut acc) = (next(), Accumulator::new(m));
             let (mut a, mut b) = (vec![DD::ZERO; m], vec![DD::ZERO; m]);
             combine_scaled_impl::<false>(&mut acc.s, &mut acc.c, (&terms, &vecs, h, Some(&base)), &mut a);
-            // SAFETY: FMA support checked above.
-            unsafe { combine_scaled_fma(&mut acc.s, &mut acc.c, (&terms, &vecs, h, Some(&base)), &mut b) };
+            acc.combine_scaled(&terms, &vecs, h, Some(&base), &mut b);
             assert_eq!(a, b);
         }
     }
