@@ -21,7 +21,10 @@
    c. the older, unequal pairing, kept for continuity: our XT+TX against
       the Bancroft solver alone (``dd_xt_tx_per_user_us`` against
       ``numpy_bancroft_tx_only_per_user_us``), which credits numpy with no
-      XT at all.
+      XT at all;
+   d. a receiver's job: our TX from the four proper times, the world-line
+      evaluations included (``dd_tx_from_tau_*``), against the Bancroft
+      solver, which is handed the emission events.
 3. Nside 256 map (786 432 users): wall time and peak resident memory,
    measured in a child process so that the figure is that run's alone.
 """
@@ -207,6 +210,8 @@ def nside16(repeats: int, radius_m: float) -> dict:
     if np.abs(g_np - g64).max() > 0.05:  # guards the numpy circles against a different preset
         raise RuntimeError(f"numpy XT events differ from ours by {np.abs(g_np - g64).max():.3g} m")
     tx, tx_best, _, tx_cpu = timed(lambda: locate_events(g, choose="nearest", reference=ev), repeats)
+    # d. a receiver's TX: from the proper times, world-line evaluation included
+    rx, rx_best, _, rx_cpu = timed(lambda: locate(xt.tau, nominal, choose="nearest", reference=ev), repeats)
     tx_on_g64 = locate_events(g64, choose="nearest", reference=ev)
     x64, np_best, _, np_cpu = timed(lambda: bancroft_f64(g64, truth64), repeats)
     # errors against the true events, metres (all four components)
@@ -239,6 +244,9 @@ def nside16(repeats: int, radius_m: float) -> dict:
         "dd_tx_only_cpu_per_user_us": tx_cpu / n * 1e6,
         "dd_tx_only_max_error_m_abs_j_gt_1e-3": float(error_dd_m(tx.event, ev)[j_ok].max()),
         "dd_tx_only_f64_inputs_max_error_m_abs_j_gt_1e-3": float(error_dd_m(tx_on_g64.event, ev)[j_ok].max()),
+        "dd_tx_from_tau_per_user_us": rx_best / n * 1e6,
+        "dd_tx_from_tau_cpu_per_user_us": rx_cpu / n * 1e6,
+        "dd_tx_from_tau_max_error_m_abs_j_gt_1e-3": float(error_dd_m(rx.event, ev)[j_ok].max()),
         "dd_tx_only_statuses": {str(k): int(v) for k, v in zip(*np.unique(tx.status, return_counts=True))},
     }
 
