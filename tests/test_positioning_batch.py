@@ -137,3 +137,20 @@ def test_u_error_jacobian_and_vt_match_geometry_evaluated_at_the_returned_tau():
         rel_vt = np.abs(u.tetra_volume - geo.vt)[ok] / geo.vt[ok]
         assert rel_vt.max() < 1e-13, rel_vt.max()  # relative, the same determinant of unit vectors
         assert (np.isnan(u.tetra_volume) == np.isnan(u.jacobian)).all()
+
+
+def test_kernels_refuse_output_arrays_that_do_not_fit():
+    """Contract of the in-place kernels (rust/src/position/fill.rs): an
+    output of the wrong length or layout is a ValueError naming it, never a
+    write out of bounds; a correct call fills every row."""
+    ev = users(3e7, 17.0, healpix_directions(1)).reshape(-1, 2)  # 12 users, (48, 2)
+    nominal = paper_lines()
+    tau, st, ev_n = np.empty((48, 2)), np.empty(48, np.int8), np.empty(48, np.uint8)
+    _core.xt_emission(ev, nominal, tau, st, ev_n)
+    assert np.isfinite(tau).all() and (st == 0).all() and (ev_n > 0).all()
+    with pytest.raises(ValueError, match="94 scalars, expected 48 elements x 2"):
+        _core.xt_emission(ev, nominal, np.empty((47, 2)), st, ev_n)
+    with pytest.raises(ValueError, match="C-contiguous"):
+        _core.xt_emission(ev, nominal, np.empty((96, 2))[::2], st, ev_n)
+    with pytest.raises(TypeError):
+        _core.xt_emission(ev, nominal, tau, st.astype(np.int64), ev_n)

@@ -231,6 +231,27 @@ mod tests {
         }
     }
 
+    /// Oracle: the plain (no FMA) copies; the dispatched potential and
+    /// right-hand side (the FMA copies on an FMA CPU) must give their bits.
+    #[test]
+    fn fma_copies_of_potential_and_rhs_have_the_plain_bits() {
+        let moon = state_from_si([3.56e8, -1.66e8, -9.5e7], [436.6, 817.3, 276.7]);
+        let sun = state_from_si([-2.2e10, -1.3e11, -5.8e10], [2.9e4, -4.5e3, -1.9e3]);
+        let b = BodiesSolution::integrate(&[(Body::Moon, moon), (Body::Sun, sun)], DD::from_f64(1e13), 1e-16).unwrap();
+        let g = Geodesic::new(&b, Case::parse("all").unwrap());
+        for i in 0..200 {
+            let f = i as f64;
+            let x = [DD::from_f64(2.9e7 * (0.3 * f).cos()), DD::from_f64(2.9e7 * (0.3 * f).sin()), DD::from_f64(1e6 * f - 1e8) / 3.0];
+            let s = b.positions(DD::from_f64(4.9e10 * f)).unwrap();
+            assert_eq!(g.potential.eval(&x, &s), g.potential.eval_impl::<false>(&x, &s), "potential {i}");
+            let y = [DD::from_f64(4.9e10 * f), x[0], x[1], x[2], DD::ONE + 1e-9, DD::from_f64(1e-5), DD::from_f64(-7e-6) / 3.0, DD::from_f64(2e-6)];
+            let (mut a, mut c) = ([DD::ZERO; 8], [DD::ZERO; 8]);
+            g.rhs(DD::ZERO, &y, &mut a);
+            g.rhs_impl::<false>(&y, &mut c);
+            assert_eq!(a, c, "rhs {i}");
+        }
+    }
+
     #[test]
     fn j2_potential_matches_legendre_form() {
         let b = earth_only();

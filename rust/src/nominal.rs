@@ -259,6 +259,26 @@ mod tests {
         assert!(((v - expect) / expect).hi.abs() < 1e-30);
     }
 
+    /// Oracle: the plain (no FMA) copies; the dispatched evaluation,
+    /// positions-only evaluation and step (the FMA copies on an FMA CPU)
+    /// must give their bits.
+    #[test]
+    fn fma_copies_have_the_plain_bits() {
+        for n in [2, 5, 20, 23] {
+            let wl = NominalWorldLine::new(Constellation::Galileo.orbit(n, false).unwrap());
+            for i in 0..300 {
+                let tau = DD::from_f64(i as f64 * 7.3e10 - 4e12) + 1e-9 * i as f64;
+                assert_eq!(wl.eval(tau), wl.eval_impl::<false>(tau));
+                assert_eq!(wl.position(tau).unwrap(), wl.position_impl::<false>(tau));
+                let (x0, u0) = wl.eval(tau);
+                let t1 = tau + DD::from_f64(0.013 * i as f64 - 2.0);
+                let d = t1 - tau; // as event_near forms it
+                let da = wl.rate.hi * d.hi;
+                assert_eq!(wl.event_near(t1, tau, &x0, &u0).unwrap(), wl.step_impl::<false>(t1, d, da, &x0, &u0));
+            }
+        }
+    }
+
     /// Oracle: `event`. The positions-only evaluation has its bits.
     #[test]
     fn position_has_the_bits_of_event() {

@@ -306,6 +306,9 @@ mod tests {
             for th in [0.0, 0.131, 0.5, 0.777, 0.999] {
                 let tau = t0 + (t1 - t0) * th;
                 let (x, p) = (line.event(tau).unwrap().0, line.position(tau).unwrap());
+                // the FMA copy of the table's evaluation has the plain bits
+                let table = line.positions().unwrap();
+                assert_eq!(table.eval(tau), table.eval_plain(tau));
                 for k in 0..4 {
                     // t: measured 3.1e-27 h (1.3e-16 m on steps of h =
                     // 2.4e10 m), consistent with the rounding of the dense output in

@@ -127,6 +127,12 @@ impl SatPositions {
         Some(SatPositions { times, geocentric, nodes: th, coef })
     }
 
+    /// `eval` by the plain (no FMA) copy, for the tests' comparison.
+    #[cfg(test)]
+    pub(crate) fn eval_plain(&self, tau: DD) -> Option<([DD; COMPONENTS], bool)> {
+        self.eval_impl::<false>(tau)
+    }
+
     /// Per accepted step: (start tau, end tau, holds geocentric positions).
     pub fn steps(&self) -> impl Iterator<Item = (DD, DD, bool)> + '_ {
         self.geocentric.iter().enumerate().map(|(i, &g)| (self.times[i], self.times[i + 1], g))

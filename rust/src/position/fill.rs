@@ -78,7 +78,7 @@ fn check<T>(kind: &str, cols: &[&mut [T]], widths: &[usize], n: usize) -> Result
     }
     for (i, (c, &w)) in cols.iter().zip(widths).enumerate() {
         if c.len() != n * w {
-            return Err(format!("{kind} output column {i}: {} scalars, expected {n} users x {w}", c.len()));
+            return Err(format!("{kind} output column {i}: {} scalars, expected {n} elements x {w}", c.len()));
         }
     }
     Ok(())
@@ -169,6 +169,6 @@ mod tests {
         let cols = Cols { f64s: vec![&mut short], ..Default::default() };
         let w = Widths { f64s: vec![2], ..Default::default() };
         let err = par_fill(2, 1, cols, &w, |i| i, |_, _, _| {}).unwrap_err();
-        assert!(err.contains("3 scalars, expected 2 users x 2"), "{err}");
+        assert!(err.contains("3 scalars, expected 2 elements x 2"), "{err}");
     }
 }

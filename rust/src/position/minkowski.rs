@@ -187,6 +187,17 @@ mod tests {
         a.map(DD::from_f64)
     }
 
+    /// Oracle: the plain (no FMA) copy; the dispatched dot3 must give its bits.
+    #[test]
+    fn dot3_fma_copy_has_the_plain_bits() {
+        for i in 0..500 {
+            let f = i as f64;
+            let a = [DD::ZERO, DD::from_f64(3e7 * (0.7 * f).sin()) / 3.0, DD::from_f64(1e-3 * f), DD::from_f64(-2e7) / 7.0];
+            let b = [DD::ZERO, DD::from_f64(1.3e-5) / 3.0, DD::from_f64((0.1 * f).cos()), DD::from_f64(5e6 * f) / 11.0];
+            assert_eq!(dot3(&a, &b), dot3_g::<false>(&a, &b));
+        }
+    }
+
     #[test]
     fn det4_matches_permutation_sum() {
         // oracle: the Leibniz formula over all 24 permutations in f64 on
