@@ -154,3 +154,18 @@ def test_kernels_refuse_output_arrays_that_do_not_fit():
         _core.xt_emission(ev, nominal, np.empty((96, 2))[::2], st, ev_n)
     with pytest.raises(TypeError):
         _core.xt_emission(ev, nominal, tau, st.astype(np.int64), ev_n)
+    # an output that is also the input, or one array given twice: ValueError, not a Rust panic
+    with pytest.raises(ValueError, match="tau: cannot write into this array"):
+        _core.xt_emission(ev, nominal, ev, st, ev_n)
+    fix = (np.empty((48, 2)), np.empty((96, 2)), np.empty(24, bool), np.empty(12, np.int8), np.empty(12, np.int8))
+    with pytest.raises(ValueError, match="status: cannot write into this array"):
+        _core.tx_locate(tau, nominal, (fix[0], fix[1], fix[2], fix[3], fix[3]))
+    readonly = np.empty((48, 2))
+    readonly.flags.writeable = False
+    with pytest.raises(ValueError, match="chosen: cannot write"):
+        _core.tx_locate(tau, nominal, (readonly, *fix[1:]))
+    # a chunk far beyond the user count (the kernels take usize): the same bits as chunk 1
+    same = tuple(np.empty_like(a) for a in fix)
+    _core.tx_locate(tau, nominal, fix, None, None, 2**62)
+    _core.tx_locate(tau, nominal, same, None, None, 1)
+    assert all(a.tobytes() == b.tobytes() for a, b in zip(fix, same))

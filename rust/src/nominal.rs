@@ -105,23 +105,24 @@ impl NominalWorldLine {
         self.position_sc::<FMA>(tau).0
     }
 
-    /// X, U at tau = from + d from (x0, u0) = eval(from), for |rate d| <=
+    /// X, U at tau = from + d from (x0, u0) at `from`, for |rate d| <=
     /// `NEAR_MAX_RAD`: the rotation by Delta a = rate d,
     ///     xvec = x0 cos(Da) + u0 sin(Da) / rate,  uvec = u0 cos(Da) - rate x0 sin(Da),
-    /// with cos Da = 1 - Da^2/2 and sin Da / rate = d (1 - Da^2/6) (the
-    /// omitted terms are < 1e-41 relative). The first-order term u0 d is a
-    /// double-double product; the second-order ones fit in float64.
+    /// with cos Da = 1 - Da^2/2 and sin Da = Da (1 - Da^2/6) (the omitted
+    /// terms are < 1e-41 relative). The first-order terms u0 d and
+    /// rate^2 d x0 are double-double products; the higher ones (< 5e-21
+    /// relative) fit in float64, whose rounding stays < 1e-36 relative.
     #[inline(always)]
     fn step_impl<const FMA: bool>(&self, tau: DD, d: DD, da: f64, x0: &Vec4, u0: &Vec4) -> (Vec4, Vec4) {
         let m = mul_dd_g::<FMA>;
         let c1 = -0.5 * da * da; // cos Da - 1
         let s3 = -da * da / 6.0; // sin Da / Da - 1
-        let rda = self.rate.hi * da;
+        let r2d = m(self.rate, m(self.rate, d)); // rate Da
         let mut x = [m(self.gamma, tau), DD::ZERO, DD::ZERO, DD::ZERO];
         let mut u = [self.gamma, DD::ZERO, DD::ZERO, DD::ZERO];
         for k in 1..4 {
             x[k] = x0[k] + m(u0[k], d) + (x0[k].hi * c1 + u0[k].hi * d.hi * s3);
-            u[k] = u0[k] + (u0[k].hi * c1 - x0[k].hi * rda);
+            u[k] = u0[k] - m(x0[k], r2d) + (u0[k].hi * c1 - x0[k].hi * r2d.hi * s3);
         }
         (x, u)
     }
@@ -293,9 +294,11 @@ mod tests {
 
     /// Oracle: a fresh evaluation at the same tau. Stepping from a nearby
     /// evaluation agrees to 4 u^2 R (1 + |a|) in position (the fresh
-    /// evaluation's own phase rounding: ~1.5e-23 m at R = 3e7 m, a ~ 9) and to
-    /// 1e-30 in the four-velocity, up to the cut-off |rate d| = 1e-10 rad
-    /// (d ~ 230 m); beyond it the step is a fresh evaluation, the same bits.
+    /// evaluation's own phase rounding: ~1.5e-23 m at R = 3e7 m, a ~ 9) and
+    /// to the same relative budget in the four-velocity, up to the cut-off
+    /// |rate d| = 1e-10 rad (d ~ 230 m); beyond it the step is a fresh
+    /// evaluation, the same bits. Also after 60 chained steps (as XT may
+    /// chain a few): 8 u^2 R (1 + |a|).
     #[test]
     fn event_near_matches_a_fresh_evaluation() {
         for (n, prograde) in [(2, false), (23, false), (5, true)] {
@@ -308,10 +311,13 @@ mod tests {
                     let (xn, un) = wl.event_near(tau, from, &x0, &u0).unwrap();
                     let (xf, uf) = wl.eval(tau);
                     let tol = 4.0 * 2f64.powi(-106) * wl.orbit.radius_m.hi * (1.0 + wl.phase(tau).hi.abs());
+                    // U: the same budget relative to |U| = rate R
+                    let tol_u = tol * wl.rate.hi.abs();
                     for k in 0..4 {
                         let dx = (xn[k] - xf[k]).abs().hi;
                         assert!(dx <= tol.max(4.0 * 2f64.powi(-106) * xf[k].hi.abs()), "x[{k}] d {d}: {dx:e} m");
-                        assert!((un[k] - uf[k]).abs().hi <= 1e-30, "u[{k}] d {d}");
+                        let du = (un[k] - uf[k]).abs().hi;
+                        assert!(du <= tol_u.max(4.0 * 2f64.powi(-106) * uf[k].hi.abs()), "u[{k}] d {d}: {du:e}");
                     }
                     if (wl.rate.hi * d).abs() > NEAR_MAX_RAD {
                         assert_eq!((xn[1].hi, xn[1].lo), (xf[1].hi, xf[1].lo), "fresh beyond the cut-off");
@@ -322,6 +328,19 @@ mod tests {
         let wl = NominalWorldLine::new(Constellation::Galileo.orbit(1, false).unwrap());
         let (x0, u0) = wl.eval(DD::ONE);
         assert!(wl.event_near(DD::from_f64(f64::NAN), DD::ONE, &x0, &u0).is_err());
+        let (mut tau, mut x, mut u) = (DD::from_f64(2.05e13) + 0.37, x0, u0);
+        (x, u) = wl.eval(tau);
+        for i in 0..60 {
+            let next = tau + DD::from_f64(0.5 - 0.017 * i as f64);
+            (x, u) = wl.event_near(next, tau, &x, &u).unwrap();
+            tau = next;
+        }
+        let (xf, uf) = wl.eval(tau);
+        let tol = 8.0 * 2f64.powi(-106) * wl.orbit.radius_m.hi * (1.0 + wl.phase(tau).hi.abs());
+        for k in 1..4 {
+            assert!((x[k] - xf[k]).abs().hi <= tol, "chained x[{k}]: {:e} m", (x[k] - xf[k]).hi);
+            assert!((u[k] - uf[k]).abs().hi <= tol * wl.rate.hi.abs(), "chained u[{k}]");
+        }
     }
 
     #[test]

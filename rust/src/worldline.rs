@@ -33,11 +33,12 @@ pub trait WorldLine: Send + Sync {
         self.event(tau).map(|(x, _)| x)
     }
 
-    /// X and U at `tau` given this line's own `event` (x0, u0) at `from`,
-    /// for solvers whose iterates move by tiny steps (XT's double-double
-    /// Newton steps are ~1e-2 m). The default evaluates `event(tau)`; an
-    /// analytic line may step from (x0, u0) instead, equal to `event(tau)`
-    /// up to double-double rounding.
+    /// X and U at `tau` given (x0, u0) at `from` from this line's `event`
+    /// or an earlier `event_near`, for solvers whose iterates move by tiny
+    /// steps (XT's double-double Newton steps are ~1e-2 m). The default
+    /// evaluates `event(tau)`; an analytic line may step from (x0, u0)
+    /// instead, equal to `event(tau)` up to double-double rounding (a few
+    /// u^2 per step).
     fn event_near(&self, tau: DD, from: DD, x0: &Vec4, u0: &Vec4) -> Result<(Vec4, Vec4), EvalError> {
         let _ = (from, x0, u0);
         self.event(tau)

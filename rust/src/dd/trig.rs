@@ -169,6 +169,9 @@ impl DD {
 
     #[inline(always)]
     fn sin_cos_impl<const FMA: bool>(self) -> (DD, DD) {
+        if self.hi == 0.0 {
+            return (self, DD::ONE); // sin(+-0) = +-0, as IEEE
+        }
         if let Some(r) = super::trig_table::sin_cos_fast::<FMA>(self) {
             return r;
         }
@@ -258,5 +261,8 @@ mod tests {
             let x = if i % 5 == 0 { DD::PI.mul_pow2(0.5) * ((i / 5) as f64) + 1e-14 * s } else { x };
             assert_eq!(x.sin_cos(), x.sin_cos_impl::<false>(), "x = {:e}", x.hi);
         }
+        // the sign of zero survives (IEEE sin(-0) = -0)
+        let (s, c) = DD::from_f64(-0.0).sin_cos();
+        assert!(s.hi == 0.0 && s.hi.is_sign_negative() && c == DD::ONE);
     }
 }

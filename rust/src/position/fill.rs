@@ -111,7 +111,8 @@ where
     check("i8", &cols.i8s, &widths.i8s, n)?;
     check("u8", &cols.u8s, &widths.u8s, n)?;
     check("bool", &cols.bools, &widths.bools, n)?;
-    let chunk = chunk.max(1);
+    // at most n users per task: chunk * width then never exceeds a column
+    let chunk = chunk.clamp(1, n.max(1));
     let tasks = n.div_ceil(chunk);
     let mut f = split(cols.f64s, &widths.f64s, chunk, tasks).into_iter();
     let mut i = split(cols.i8s, &widths.i8s, chunk, tasks).into_iter();

@@ -13,7 +13,7 @@ use crate::position::xt::emission_time;
 use crate::position::status::Status;
 use crate::position::tx::RootRule;
 use crate::worldline::{Vec4, WorldLine};
-use numpy::{PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray, PyReadwriteArray1, PyReadwriteArray2};
+use numpy::{PyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use std::sync::Arc;
@@ -45,6 +45,21 @@ fn refs(lines: &[Arc<dyn WorldLine>]) -> Vec<&dyn WorldLine> {
 }
 
 
+type Out1<'py, T> = Bound<'py, PyArray1<T>>;
+type Out2<'py> = Bound<'py, PyArray2<f64>>;
+
+/// A writeable borrow of an output array; ValueError when the array is
+/// read-only or already borrowed (the same array given twice, or an output
+/// that is also an input).
+fn rw<'py, T: numpy::Element, D: numpy::ndarray::Dimension>(
+    name: &str,
+    a: &Bound<'py, PyArray<T, D>>,
+) -> PyResult<PyReadwriteArray<'py, T, D>> {
+    a.try_readwrite().map_err(|e| {
+        PyValueError::new_err(format!("{name}: cannot write into this array ({e}); pass a separate, writeable output"))
+    })
+}
+
 /// The contiguous memory of an output array (a C-contiguous view).
 fn slice_mut<'a, T: numpy::Element, D: numpy::ndarray::Dimension>(
     name: &str,
@@ -66,13 +81,14 @@ fn xt_emission(
     py: Python<'_>,
     events: PyReadonlyArray2<'_, f64>,
     lines: &WorldLines,
-    mut tau: PyReadwriteArray2<'_, f64>,
-    mut status: PyReadwriteArray1<'_, i8>,
-    mut evals: PyReadwriteArray1<'_, u8>,
+    tau: Out2<'_>,
+    status: Out1<'_, i8>,
+    evals: Out1<'_, u8>,
     chunk: usize,
     threads: Option<usize>,
 ) -> PyResult<()> {
     let ev: Vec<Vec4> = quads("events", &read_dd_column("events", &events)?)?;
+    let (mut tau, mut status, mut evals) = (rw("tau", &tau)?, rw("status", &status)?, rw("evals", &evals)?);
     let ls = lines.lines.clone();
     let k = ls.len();
     let cols = Cols {
@@ -97,11 +113,22 @@ fn xt_emission(
 
 /// Output arrays of TX: chosen (N*4, 2), roots (N*8, 2), admissible (N*2,),
 /// chi_class (N,), status (N,).
-type FixOut<'py> = (PyReadwriteArray2<'py, f64>, PyReadwriteArray2<'py, f64>, PyReadwriteArray1<'py, bool>, PyReadwriteArray1<'py, i8>, PyReadwriteArray1<'py, i8>);
+type FixOut<'py> = (Out2<'py>, Out2<'py>, Out1<'py, bool>, Out1<'py, i8>, Out1<'py, i8>);
+type FixRw<'py> = (
+    PyReadwriteArray<'py, f64, numpy::Ix2>,
+    PyReadwriteArray<'py, f64, numpy::Ix2>,
+    PyReadwriteArray<'py, bool, numpy::Ix1>,
+    PyReadwriteArray<'py, i8, numpy::Ix1>,
+    PyReadwriteArray<'py, i8, numpy::Ix1>,
+);
+
+fn fix_rw<'py>(out: &FixOut<'py>) -> PyResult<FixRw<'py>> {
+    Ok((rw("chosen", &out.0)?, rw("roots", &out.1)?, rw("admissible", &out.2)?, rw("chi_class", &out.3)?, rw("status", &out.4)?))
+}
 
 /// The TX columns (f64: chosen, roots; i8: chi_class, status; bool:
 /// admissible), after `extra_f64` f64 columns of the caller's.
-fn fix_cols<'a>(out: &'a mut FixOut<'_>, mut extra_f64: Vec<&'a mut [f64]>) -> PyResult<Cols<'a>> {
+fn fix_cols<'a>(out: &'a mut FixRw<'_>, mut extra_f64: Vec<&'a mut [f64]>) -> PyResult<Cols<'a>> {
     let (chosen, roots, adm, chi, st) = out;
     extra_f64.push(slice_mut("chosen", chosen)?);
     extra_f64.push(slice_mut("roots", roots)?);
@@ -159,7 +186,7 @@ fn tx_locate(
     py: Python<'_>,
     tau: PyReadonlyArray2<'_, f64>,
     lines: &WorldLines,
-    mut out: FixOut<'_>,
+    out: FixOut<'_>,
     orientation: Option<PyReadonlyArray1<'_, i8>>,
     reference: Option<PyReadonlyArray2<'_, f64>>,
     chunk: usize,
@@ -169,6 +196,7 @@ fn tx_locate(
     let n = taus.len();
     let ls = four_lines("lines", lines)?;
     let rule = rules(n, orientation, reference)?;
+    let mut out = fix_rw(&out)?;
     let cols = fix_cols(&mut out, vec![])?;
     let widths = fix_widths(vec![]);
     filled(py.allow_threads(|| {
@@ -186,7 +214,7 @@ fn tx_locate(
 fn tx_from_events(
     py: Python<'_>,
     g: PyReadonlyArray2<'_, f64>,
-    mut out: FixOut<'_>,
+    out: FixOut<'_>,
     orientation: Option<PyReadonlyArray1<'_, i8>>,
     reference: Option<PyReadonlyArray2<'_, f64>>,
     chunk: usize,
@@ -197,6 +225,7 @@ fn tx_from_events(
     let groups: Vec<[Vec4; 4]> = quads("g", &ev)?;
     let n = groups.len();
     let rule = rules(n, orientation, reference)?;
+    let mut out = fix_rw(&out)?;
     let cols = fix_cols(&mut out, vec![])?;
     let widths = fix_widths(vec![]);
     filled(py.allow_threads(|| {
@@ -214,14 +243,15 @@ fn emission_geometry(
     events: PyReadonlyArray2<'_, f64>,
     tau: PyReadonlyArray2<'_, f64>,
     lines: &WorldLines,
-    mut jacobian: PyReadwriteArray1<'_, f64>,
-    mut vt: PyReadwriteArray1<'_, f64>,
-    mut status: PyReadwriteArray1<'_, i8>,
+    jacobian: Out1<'_, f64>,
+    vt: Out1<'_, f64>,
+    status: Out1<'_, i8>,
     chunk: usize,
     threads: Option<usize>,
 ) -> PyResult<()> {
     let ev: Vec<Vec4> = quads("events", &read_dd_column("events", &events)?)?;
     let taus: Vec<[DD; 4]> = quads("tau", &read_dd_column("tau", &tau)?)?;
+    let (mut jacobian, mut vt, mut status) = (rw("jacobian", &jacobian)?, rw("vt", &vt)?, rw("status", &status)?);
     if ev.len() != taus.len() {
         return Err(PyValueError::new_err(format!("events and tau: {} and {} users", ev.len(), taus.len())));
     }
@@ -255,16 +285,19 @@ fn u_errors(
     events: PyReadonlyArray2<'_, f64>,
     xt_lines: &WorldLines,
     tx_lines: &WorldLines,
-    mut tau: PyReadwriteArray2<'_, f64>,
-    mut out: FixOut<'_>,
-    mut delta_d: PyReadwriteArray1<'_, f64>,
-    mut delta_t: PyReadwriteArray1<'_, f64>,
-    mut jacobian: PyReadwriteArray1<'_, f64>,
-    mut vt: PyReadwriteArray1<'_, f64>,
+    tau: Out2<'_>,
+    out: FixOut<'_>,
+    delta_d: Out1<'_, f64>,
+    delta_t: Out1<'_, f64>,
+    jacobian: Out1<'_, f64>,
+    vt: Out1<'_, f64>,
     chunk: usize,
     threads: Option<usize>,
 ) -> PyResult<()> {
     let ev: Vec<Vec4> = quads("events", &read_dd_column("events", &events)?)?;
+    let (mut tau, mut out) = (rw("tau", &tau)?, fix_rw(&out)?);
+    let (mut delta_d, mut delta_t) = (rw("delta_d", &delta_d)?, rw("delta_t", &delta_t)?);
+    let (mut jacobian, mut vt) = (rw("jacobian", &jacobian)?, rw("vt", &vt)?);
     let xl = four_lines("xt_lines", xt_lines)?;
     let tl = four_lines("tx_lines", tx_lines)?;
     let extra = vec![
