@@ -20,9 +20,10 @@
 //! differences are taken of y - y_i, so their rounding is relative to the
 //! change over the step, not to |t| ~ 1e13 m.
 
-use crate::dd::fma_path::mul_dd_g;
 use crate::dd::DD;
-use crate::dd::fma_path::fma_dispatch;
+use crate::dd::fma_path::{fma_dispatch, mul_dd_g};
+#[cfg(target_arch = "x86_64")]
+use crate::dd::simd4;
 use crate::rk::Solution;
 
 const N: usize = 10;
@@ -127,10 +128,11 @@ impl SatPositions {
         Some(SatPositions { times, geocentric, nodes: th, coef })
     }
 
-    /// `eval` by the plain (no FMA) copy, for the tests' comparison.
+    /// `eval` by the plain (no FMA, no AVX2) copy, for the tests' comparison.
     #[cfg(test)]
     pub(crate) fn eval_plain(&self, tau: DD) -> Option<([DD; COMPONENTS], bool)> {
-        self.eval_impl::<false>(tau)
+        let (a, geo, theta) = self.step_at(tau)?;
+        Some((theta.map_or(a[0], |th| horner::<false>(a, &self.nodes, th)), geo))
     }
 
     /// Per accepted step: (start tau, end tau, holds geocentric positions).
@@ -140,32 +142,70 @@ impl SatPositions {
 
     /// (t, x, y, z) at tau inside the span (the caller checks it), and
     /// whether it is geocentric (else the caller subtracts x_E(t)). The
-    /// same bits on every CPU; TwoProd by FMA where the CPU has one.
+    /// same bits on every CPU: the four components' chains run in AVX2
+    /// lanes where the CPU has AVX2 and FMA, else with TwoProd by FMA where
+    /// it has FMA, else plain.
     pub fn eval(&self, tau: DD) -> Option<([DD; COMPONENTS], bool)> {
-        fma_dispatch!(SatPositions::eval_impl(me: &SatPositions = self, tau: DD = tau) -> Option<([DD; COMPONENTS], bool)>)
+        let (a, geo, theta) = self.step_at(tau)?;
+        let Some(theta) = theta else { return Some((a[0], geo)) };
+        #[cfg(target_arch = "x86_64")]
+        if simd4::has_avx2_fma() {
+            // SAFETY: the CPU has AVX2 and FMA (checked just above).
+            if let Some(p) = unsafe { horner_avx2(a, &self.nodes, theta) } {
+                return Some((p, geo));
+            }
+        }
+        let nodes = &self.nodes;
+        Some((fma_dispatch!(horner(a: &[[DD; COMPONENTS]] = a, nodes: &[DD; N] = nodes, theta: DD = theta) -> [DD; COMPONENTS]), geo))
     }
 
-    #[inline(always)]
-    fn eval_impl<const FMA: bool>(&self, tau: DD) -> Option<([DD; COMPONENTS], bool)> {
+    /// The step's coefficients, its kind, and theta = (tau - tau_i)/h (None
+    /// when tau is the step's start, whose state is stored exactly).
+    fn step_at(&self, tau: DD) -> Option<(&[[DD; COMPONENTS]], bool, Option<DD>)> {
         let last = self.times.len() - 1;
         if !(tau >= self.times[0] && tau <= self.times[last]) {
             return None;
         }
         let i = (self.times.partition_point(|&x| x <= tau) - 1).min(last - 1);
         let a = &self.coef[i * N..(i + 1) * N];
-        let geo = self.geocentric[i];
-        if tau == self.times[i] {
-            return Some((a[0], geo));
-        }
-        let theta = (tau - self.times[i]) / (self.times[i + 1] - self.times[i]);
-        let mut p = a[N - 1];
-        for j in (1..N - 1).rev() {
-            let w = theta - self.nodes[j];
-            for c in 0..COMPONENTS {
-                p[c] = a[j][c] + mul_dd_g::<FMA>(w, p[c]);
-            }
-        }
-        // node 0 is theta = 0, where the difference from the state vanishes
-        Some((std::array::from_fn(|c| a[0][c] + mul_dd_g::<FMA>(theta, p[c])), geo))
+        let theta = (tau != self.times[i]).then(|| (tau - self.times[i]) / (self.times[i + 1] - self.times[i]));
+        Some((a, self.geocentric[i], theta))
     }
+}
+
+/// The Newton form at theta, the components' chains interleaved.
+#[inline(always)]
+fn horner<const FMA: bool>(a: &[[DD; COMPONENTS]], nodes: &[DD; N], theta: DD) -> [DD; COMPONENTS] {
+    let mut p = a[N - 1];
+    for j in (1..N - 1).rev() {
+        let w = theta - nodes[j];
+        for c in 0..COMPONENTS {
+            p[c] = a[j][c] + mul_dd_g::<FMA>(w, p[c]);
+        }
+    }
+    // node 0 is theta = 0, where the difference from the state vanishes
+    std::array::from_fn(|c| a[0][c] + mul_dd_g::<FMA>(theta, p[c]))
+}
+
+/// `horner` with the four components in AVX2 lanes: the same operations
+/// lane by lane (dd/simd4.rs), so the same bits; None when a result is not
+/// finite (the scalar copy's handling applies then).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn horner_avx2(a: &[[DD; COMPONENTS]], nodes: &[DD; N], theta: DD) -> Option<[DD; COMPONENTS]> {
+    use crate::dd::simd4::{add, all_finite, load, mul, splat, store};
+    // [DD; 4] is 8 f64 (DD is repr(C) { hi, lo })
+    let at = |j: usize| a[j].as_ptr() as *const f64;
+    let mut p = load(at(N - 1));
+    for j in (1..N - 1).rev() {
+        let w = theta - nodes[j];
+        p = add(load(at(j)), mul(splat(w.hi, w.lo), p));
+    }
+    let r = add(load(at(0)), mul(splat(theta.hi, theta.lo), p));
+    if !all_finite(r) {
+        return None;
+    }
+    let mut out = [DD::ZERO; COMPONENTS];
+    store(r, out.as_mut_ptr() as *mut f64);
+    Some(out)
 }

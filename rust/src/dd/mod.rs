@@ -24,6 +24,7 @@ mod explog;
 pub mod fma_path;
 mod ops;
 mod sample;
+pub mod simd4;
 mod trig;
 mod trig_table;
 

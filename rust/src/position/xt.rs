@@ -53,11 +53,13 @@ impl Emission {
     /// X and U of the last evaluated iterate, X carried to `tau` by one
     /// first-order step X + U (tau - at): enough for float64 diagnostics
     /// such as the Jacobian. The final step is up to ~1e-2 m (the float64
-    /// rounding of the opening), so the neglected curvature term is ~1e-20 m.
+    /// rounding of the opening), so the neglected curvature term is ~1e-20 m
+    /// and the step itself needs no more than float64 (|U d| <= 1e-2 m,
+    /// rounded to < 1e-18 m).
     pub fn last(&self) -> (Vec4, Vec4) {
-        let d = self.tau - self.at;
+        let d = (self.tau - self.at).hi;
         let (x, u) = (&self.x, &self.u);
-        ([x[0] + u[0] * d, x[1] + u[1] * d, x[2] + u[2] * d, x[3] + u[3] * d], *u)
+        (std::array::from_fn(|k| x[k] + u[k].hi * d), *u)
     }
 }
 
