@@ -10,8 +10,9 @@
 //!
 //! Files: eft.rs (TwoSum, FastTwoSum, TwoProd), ops.rs (+ - * and
 //! operators), div.rs (the divisions), explog.rs (exp, ln, ldexp), trig.rs
-//! (sin_cos, atan2), trig_table.rs (sin_cos below 1e5 rad), sample.rs
-//! (deterministic operands for tests/timing).
+//! (sin_cos, atan2), trig_table.rs (sin_cos below 1e5 rad), fma_path.rs
+//! (products with FMA, the dispatch macro), simd4.rs (four DDs in AVX2
+//! lanes), sample.rs (deterministic operands for tests/timing).
 //!
 //! Non-finite values: NaN in gives NaN out; inf in gives inf or NaN as in
 //! IEEE arithmetic (exceptions: the exact limits exp(-inf) = 0 and atan2
