@@ -165,6 +165,29 @@ impl WorldLine for NominalWorldLine {
             x0: &Vec4 = x0, u0: &Vec4 = u0) -> (Vec4, Vec4)))
     }
 
+    /// The float64 rotation of (x0, u0) by Delta a = rate (tau - from) when
+    /// |Delta a| <= 1e-3 rad (XT's opening steps move ~2e-5 rad), else a
+    /// fresh `event_f64`. Series to Delta a^7: omitted terms < 3e-29.
+    fn event_f64_near(&self, tau: f64, from: f64, x0: &[f64; 4], u0: &[f64; 4]) -> Result<([f64; 4], [f64; 4]), EvalError> {
+        let da = self.rate.hi * (tau - from);
+        #[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN: evaluate afresh (which reports it)
+        if !(da.abs() <= 1e-3) || !x0.iter().chain(u0).all(|c| c.is_finite()) {
+            return self.event_f64(tau);
+        }
+        let d2 = da * da;
+        let c = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0 - d2 / 720.0));
+        let s = da * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0 - d2 / 5040.0)));
+        let (r, ir) = (self.rate.hi, 1.0 / self.rate.hi);
+        let mut x = [self.gamma.hi * tau, 0.0, 0.0, 0.0];
+        let mut u = [self.gamma.hi, 0.0, 0.0, 0.0];
+        for k in 1..4 {
+            // xvec = x0 cos + (u0 / rate) sin, uvec = u0 cos - rate x0 sin
+            x[k] = x0[k] * c + u0[k] * ir * s;
+            u[k] = u0[k] * c - x0[k] * r * s;
+        }
+        Ok((x, u))
+    }
+
     /// The same formulas in float64 (first guesses for XT).
     fn event_f64(&self, tau: f64) -> Result<([f64; 4], [f64; 4]), EvalError> {
         if !tau.is_finite() {
@@ -276,6 +299,29 @@ mod tests {
                 let d = t1 - tau; // as event_near forms it
                 let da = wl.rate.hi * d.hi;
                 assert_eq!(wl.event_near(t1, tau, &x0, &u0).unwrap(), wl.step_impl::<false>(t1, d, da, &x0, &u0));
+            }
+        }
+    }
+
+    /// Oracle: a fresh `event_f64`. The float64 rotation agrees to
+    /// 4e-16 (2 + |a|) relative (|x| ~ R, |u| ~ rate R; the fresh
+    /// evaluation's phase a carries ulp(a)) for steps up to the cut-off
+    /// |Delta a| = 1e-3 rad (XT's opening steps ~1e7 m, 4e-6 rad).
+    #[test]
+    fn event_f64_near_matches_a_fresh_float64_evaluation() {
+        let wl = NominalWorldLine::new(Constellation::Galileo.orbit(23, false).unwrap());
+        let (r, v) = (wl.orbit.radius_m.hi, (wl.rate.hi * wl.orbit.radius_m.hi).abs());
+        for &from in &[0.0, 2.05e13, -3.3e12] {
+            let (x0, u0) = wl.event_f64(from).unwrap();
+            for &d in &[-5e7, -1e7, 3.3e4, 1.0, 2e9, -2.2e9] {
+                let (xn, un) = wl.event_f64_near(from + d, from, &x0, &u0).unwrap();
+                let (xf, uf) = wl.event_f64(from + d).unwrap();
+                let rel = 4e-16 * (2.0 + wl.phase(DD::from_f64(from + d)).hi.abs());
+                for k in 1..4 {
+                    assert!((xn[k] - xf[k]).abs() <= rel * r, "x[{k}] d {d}: {:e}", xn[k] - xf[k]);
+                    assert!((un[k] - uf[k]).abs() <= rel * v, "u[{k}] d {d} from {from}: {:e} of {v:e}", un[k] - uf[k]);
+                }
+                assert_eq!((xn[0], un[0]), (xf[0], uf[0]));
             }
         }
     }

@@ -83,9 +83,15 @@ fn opening(line: &dyn WorldLine, event: &Vec4, span: (f64, f64)) -> (f64, f64, u
     let mut tau = e[0].max(span.0).min(span.1);
     let mut curv: f64 = 0.0;
     let mut prev: Option<f64> = None;
+    let mut last: Option<(f64, [f64; 4], [f64; 4])> = None;
     let mut evals = 0;
     while evals < F64_STEPS {
-        let Ok((x, u)) = line.event_f64(tau) else { break };
+        let at = match &last {
+            Some((from, x0, u0)) => line.event_f64_near(tau, *from, x0, u0),
+            None => line.event_f64(tau),
+        };
+        let Ok((x, u)) = at else { break };
+        last = Some((tau, x, u));
         evals += 1;
         let l = [e[0] - x[0], e[1] - x[1], e[2] - x[2], e[3] - x[3]];
         let r = (l[1] * l[1] + l[2] * l[2] + l[3] * l[3]).sqrt();
