@@ -374,8 +374,8 @@ mod tests {
         let wl = NominalWorldLine::new(Constellation::Galileo.orbit(1, false).unwrap());
         let (x0, u0) = wl.eval(DD::ONE);
         assert!(wl.event_near(DD::from_f64(f64::NAN), DD::ONE, &x0, &u0).is_err());
-        let (mut tau, mut x, mut u) = (DD::from_f64(2.05e13) + 0.37, x0, u0);
-        (x, u) = wl.eval(tau);
+        let mut tau = DD::from_f64(2.05e13) + 0.37;
+        let (mut x, mut u) = wl.eval(tau);
         for i in 0..60 {
             let next = tau + DD::from_f64(0.5 - 0.017 * i as f64);
             (x, u) = wl.event_near(next, tau, &x, &u).unwrap();

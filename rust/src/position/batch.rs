@@ -1,26 +1,17 @@
-//! Batch kernels over users: every element independent, computed by rayon
-//! in input order, so results are bit-identical for any thread count and
-//! chunk size. Failed elements carry NaN and a status code.
+//! The per-user elements of the batch kernels (one TX fix, one U-error) and
+//! the thread pool they run in; `fill.rs` runs them over users in place.
+//! Every element is independent, so results are bit-identical for any
+//! thread count and chunk size. Failed elements carry NaN and a status code.
 
-use super::jacobian::{geometry, Geometry};
+use super::jacobian::geometry;
 use super::minkowski::sub;
 use super::status::Status;
 use super::tx::{choose, locate, Location, RootRule};
 use super::xt::{emission_time, Emission};
 use crate::dd::DD;
 use crate::worldline::{Vec4, WorldLine};
-use rayon::prelude::*;
 
 pub type Lines<'a> = [&'a dyn WorldLine];
-
-/// `f(0..n)` in order, in parallel, at least `chunk` elements per task.
-pub fn par_map<T, F>(n: usize, chunk: usize, f: F) -> Vec<T>
-where
-    T: Send,
-    F: Fn(usize) -> T + Sync + Send,
-{
-    (0..n).into_par_iter().with_min_len(chunk.max(1)).map(f).collect()
-}
 
 /// Runs `f` in a pool of `threads` threads (None: rayon's global pool).
 pub fn with_threads<R: Send>(threads: Option<usize>, f: impl FnOnce() -> R + Send) -> Result<R, String> {
@@ -31,13 +22,6 @@ pub fn with_threads<R: Send>(threads: Option<usize>, f: impl FnOnce() -> R + Sen
             Ok(pool.install(f))
         }
     }
-}
-
-/// XT for every event and every line: element [i * k + a] for event i and
-/// line a.
-pub fn emission_batch(events: &[Vec4], lines: &Lines, chunk: usize) -> Vec<Emission> {
-    let k = lines.len();
-    par_map(events.len() * k, chunk * k, |i| emission_time(lines[i % k], &events[i / k]))
 }
 
 /// Emission events and four-velocities of four lines at proper times `tau`.
@@ -79,16 +63,6 @@ pub fn fix_from(emissions: Result<[Vec4; 4], Status>, rule: &RootRule) -> Fix {
     Fix { location, event, status }
 }
 
-/// TX for every row of proper times (four per user) on four lines.
-pub fn location_batch(tau: &[[DD; 4]], lines: &Lines, rules: &(dyn Fn(usize) -> RootRule + Sync), chunk: usize) -> Vec<Fix> {
-    par_map(tau.len(), chunk, |i| fix_from(emission_positions(lines, &tau[i]), &rules(i)))
-}
-
-/// J and V_T at each event from its four emission proper times.
-pub fn geometry_batch(events: &[Vec4], tau: &[[DD; 4]], lines: &Lines, chunk: usize) -> Vec<Result<Geometry, Status>> {
-    par_map(events.len(), chunk, |i| emission_events(lines, &tau[i]).map(|em| geometry(&events[i], &em)))
-}
-
 /// One U-error element.
 #[derive(Clone, Copy, Debug)]
 pub struct UError {
@@ -121,8 +95,4 @@ pub fn u_error(event: &Vec4, xt_lines: &Lines, tx_lines: &Lines) -> UError {
     let d = sub(&fix.event, event);
     let delta_d = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
     UError { tau, fix, delta_d, delta_t: d[0], jacobian_xt: geo.jacobian, vt_xt: geo.vt, status: fix.status }
-}
-
-pub fn u_error_batch(events: &[Vec4], xt_lines: &Lines, tx_lines: &Lines, chunk: usize) -> Vec<UError> {
-    par_map(events.len(), chunk, |i| u_error(&events[i], xt_lines, tx_lines))
 }

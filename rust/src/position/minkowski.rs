@@ -46,11 +46,6 @@ pub fn add(a: &Vec4, b: &Vec4) -> Vec4 {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3]]
 }
 
-#[inline]
-pub fn scale(a: &Vec4, s: DD) -> Vec4 {
-    scale_g::<false>(a, s)
-}
-
 #[inline(always)]
 pub fn scale_g<const FMA: bool>(a: &Vec4, s: DD) -> Vec4 {
     a.map(|c| mul_dd_g::<FMA>(c, s))

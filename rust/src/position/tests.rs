@@ -3,7 +3,8 @@
 //! past light cone of a known event), an independent float64 discriminant,
 //! and explicit time ordering for causality.
 
-use super::batch::{emission_batch, u_error};
+use super::batch::u_error;
+use super::fill::{par_fill, Cols, Widths};
 use super::jacobian::geometry;
 use super::minkowski::{eta, sub};
 use super::status::Status;
@@ -315,16 +316,23 @@ fn a_million_configurations_without_panic_with_consistent_statuses() {
 }
 
 #[test]
-fn emission_batch_is_independent_of_chunk_and_threads() {
+fn emission_fill_is_independent_of_chunk_and_threads() {
+    // oracle: the sequential solves, one by one
     let lines = galileo(&[2, 5, 20, 23]);
-    let refs: Vec<&dyn WorldLine> = lines.iter().map(|l| l as &dyn WorldLine).collect();
+    let k = lines.len();
     let mut rng = Rng(5);
     let events: Vec<Vec4> = (0..500).map(|_| user(&mut rng, 3e7, 15.0)).collect();
-    let base: Vec<(f64, f64)> = emission_batch(&events, &refs, 1).iter().map(|e| (e.tau.hi, e.tau.lo)).collect();
+    let base: Vec<f64> = events.iter().flat_map(|e| lines.iter().map(|l| emission_time(l, e).tau)).flat_map(|t| [t.hi, t.lo]).collect();
+    let widths = Widths { f64s: vec![2], ..Default::default() };
     for (threads, chunk) in [(1, 7), (2, 1), (4, 64), (3, 1000)] {
-        let got = super::batch::with_threads(Some(threads), || emission_batch(&events, &refs, chunk)).unwrap();
-        let got: Vec<(f64, f64)> = got.iter().map(|e| (e.tau.hi, e.tau.lo)).collect();
-        assert!(got.iter().zip(&base).all(|(a, b)| a.0.to_bits() == b.0.to_bits() && a.1.to_bits() == b.1.to_bits()));
+        let mut got = vec![0.0; base.len()];
+        let cols = Cols { f64s: vec![&mut got], ..Default::default() };
+        super::batch::with_threads(Some(threads), || {
+            par_fill(events.len() * k, chunk, cols, &widths, |i| emission_time(&lines[i % k], &events[i / k]).tau, |t, r, j| r.dd(0, j, [*t]))
+        })
+        .unwrap()
+        .unwrap();
+        assert!(got.iter().zip(&base).all(|(a, b)| a.to_bits() == b.to_bits()), "threads {threads} chunk {chunk}");
     }
 }
 
