@@ -36,14 +36,23 @@ fn four_lines(name: &str, wl: &WorldLines) -> PyResult<Vec<Arc<dyn WorldLine>>> 
     Ok(wl.lines.clone())
 }
 
-fn run<R: Send>(threads: Option<usize>, f: impl FnOnce() -> R + Send) -> PyResult<R> {
-    with_threads(threads, f).map_err(|e| PyValueError::new_err(format!("threads: cannot build a pool: {e}")))
+/// `par_fill` over n elements with the GIL released, in a pool of
+/// `threads` threads (None: rayon's global pool); a pool that cannot be
+/// built or a column of the wrong length is a ValueError.
+#[allow(clippy::too_many_arguments)]
+fn fill<T, C, W>(py: Python<'_>, threads: Option<usize>, n: usize, chunk: usize, cols: Cols<'_>, widths: &Widths, compute: C, write: W) -> PyResult<()>
+where
+    C: Fn(usize) -> T + Sync + Send,
+    W: Fn(&T, &mut Rows<'_>, usize) + Sync + Send,
+{
+    py.allow_threads(|| with_threads(threads, || par_fill(n, chunk, cols, widths, compute, write)))
+        .map_err(|e| PyValueError::new_err(format!("threads: cannot build a pool: {e}")))?
+        .map_err(PyValueError::new_err)
 }
 
 fn refs(lines: &[Arc<dyn WorldLine>]) -> Vec<&dyn WorldLine> {
     lines.iter().map(|l| l.as_ref()).collect()
 }
-
 
 type Out1<'py, T> = Bound<'py, PyArray1<T>>;
 type Out2<'py> = Bound<'py, PyArray2<f64>>;
@@ -66,10 +75,6 @@ fn slice_mut<'a, T: numpy::Element, D: numpy::ndarray::Dimension>(
     a: &'a mut PyReadwriteArray<'_, T, D>,
 ) -> PyResult<&'a mut [T]> {
     a.as_slice_mut().map_err(|_| PyValueError::new_err(format!("{name}: the output array must be C-contiguous")))
-}
-
-fn filled(r: Result<(), String>) -> PyResult<()> {
-    r.map_err(PyValueError::new_err)
 }
 
 /// XT: emission proper times of every event for every world line, written
@@ -99,16 +104,12 @@ fn xt_emission(
     };
     // one element per (event, line) pair, event-major
     let widths = Widths { f64s: vec![2], i8s: vec![1], u8s: vec![1], bools: vec![] };
-    filled(py.allow_threads(|| {
-        run(threads, || {
-            let lr = refs(&ls);
-            par_fill(ev.len() * k, chunk.saturating_mul(k), cols, &widths, |i| emission_time(lr[i % k], &ev[i / k]), |e, r, j| {
-                r.dd(0, j, [e.tau]);
-                r.i8(0, j, [e.status.code()]);
-                r.u8(0, j, [e.evals]);
-            })
-        })
-    })?)
+    let lr = refs(&ls);
+    fill(py, threads, ev.len() * k, chunk.saturating_mul(k), cols, &widths, |i| emission_time(lr[i % k], &ev[i / k]), |e, r, j| {
+        r.dd(0, j, [e.tau]);
+        r.i8(0, j, [e.status.code()]);
+        r.u8(0, j, [e.evals]);
+    })
 }
 
 /// Output arrays of TX: chosen (N*4, 2), roots (N*8, 2), admissible (N*2,),
@@ -199,12 +200,8 @@ fn tx_locate(
     let mut out = fix_rw(&out)?;
     let cols = fix_cols(&mut out, vec![])?;
     let widths = fix_widths(vec![]);
-    filled(py.allow_threads(|| {
-        run(threads, || {
-            let lr = refs(&ls);
-            par_fill(n, chunk, cols, &widths, |i| fix_from(emission_positions(&lr, &taus[i]), &rule(i)), |f, r, j| put_fix(f, r, j, 0))
-        })
-    })?)
+    let lr = refs(&ls);
+    fill(py, threads, n, chunk, cols, &widths, |i| fix_from(emission_positions(&lr, &taus[i]), &rule(i)), |f, r, j| put_fix(f, r, j, 0))
 }
 
 /// TX from the four emission events themselves: g (N*16, 2) as (N, 4, 4, 2)
@@ -228,9 +225,7 @@ fn tx_from_events(
     let mut out = fix_rw(&out)?;
     let cols = fix_cols(&mut out, vec![])?;
     let widths = fix_widths(vec![]);
-    filled(py.allow_threads(|| {
-        run(threads, || par_fill(n, chunk, cols, &widths, |i| fix_from(Ok(groups[i]), &rule(i)), |f, r, j| put_fix(f, r, j, 0)))
-    })?)
+    fill(py, threads, n, chunk, cols, &widths, |i| fix_from(Ok(groups[i]), &rule(i)), |f, r, j| put_fix(f, r, j, 0))
 }
 
 /// J = det(d tau^A / d x^alpha) and V_T at events (N*4, 2) with their four
@@ -262,16 +257,12 @@ fn emission_geometry(
         ..Default::default()
     };
     let widths = Widths { f64s: vec![1, 1], i8s: vec![1], ..Default::default() };
-    filled(py.allow_threads(|| {
-        run(threads, || {
-            let lr = refs(&ls);
-            par_fill(ev.len(), chunk, cols, &widths, |i| emission_events(&lr, &taus[i]).map(|em| geometry(&ev[i], &em)), |g, r, j| {
-                r.f64(0, j, g.map_or(f64::NAN, |g| g.jacobian));
-                r.f64(1, j, g.map_or(f64::NAN, |g| g.vt));
-                r.i8(0, j, [g.map_or_else(|s| s, |_| Status::Ok).code()]);
-            })
-        })
-    })?)
+    let lr = refs(&ls);
+    fill(py, threads, ev.len(), chunk, cols, &widths, |i| emission_events(&lr, &taus[i]).map(|em| geometry(&ev[i], &em)), |g, r, j| {
+        r.f64(0, j, g.map_or(f64::NAN, |g| g.jacobian));
+        r.f64(1, j, g.map_or(f64::NAN, |g| g.vt));
+        r.i8(0, j, [g.map_or_else(|s| s, |_| Status::Ok).code()]);
+    })
 }
 
 /// U-errors: XT on `xt_lines`, TX on `tx_lines`, nearest root to the true
@@ -309,19 +300,15 @@ fn u_errors(
     ];
     let cols = fix_cols(&mut out, extra)?;
     let widths = fix_widths(vec![8, 1, 1, 1, 1]);
-    filled(py.allow_threads(|| {
-        run(threads, || {
-            let (xr, tr) = (refs(&xl), refs(&tl));
-            par_fill(ev.len(), chunk, cols, &widths, |i| u_error(&ev[i], &xr, &tr), |u, r, j| {
-                r.dd(0, j, u.tau);
-                r.f64(1, j, u.delta_d.hi);
-                r.f64(2, j, u.delta_t.hi);
-                r.f64(3, j, u.jacobian_xt);
-                r.f64(4, j, u.vt_xt);
-                put_fix(&Fix { status: u.status, ..u.fix }, r, j, 5);
-            })
-        })
-    })?)
+    let (xr, tr) = (refs(&xl), refs(&tl));
+    fill(py, threads, ev.len(), chunk, cols, &widths, |i| u_error(&ev[i], &xr, &tr), |u, r, j| {
+        r.dd(0, j, u.tau);
+        r.f64(1, j, u.delta_d.hi);
+        r.f64(2, j, u.delta_t.hi);
+        r.f64(3, j, u.jacobian_xt);
+        r.f64(4, j, u.vt_xt);
+        put_fix(&Fix { status: u.status, ..u.fix }, r, j, 5);
+    })
 }
 
 /// (name, code) of every positioning status, from the Rust definition.
