@@ -14,7 +14,7 @@ use std::f64::consts::FRAC_PI_4;
 use std::sync::OnceLock;
 
 /// pi/2 in four parts; the sum is within 3e-66 of pi/2.
-const PIO2: [f64; 4] = [std::f64::consts::FRAC_PI_2, 6.123233995736766e-17, -1.4973849048591698e-33, 5.562271104316826e-50];
+pub(super) const PIO2: [f64; 4] = [std::f64::consts::FRAC_PI_2, 6.123233995736766e-17, -1.4973849048591698e-33, 5.562271104316826e-50];
 /// Two further parts, used when the reduced argument is tiny (x next to a
 /// zero of sin or cos); all six sum to within 3e-100 of pi/2.
 const PIO2_TAIL: [f64; 2] = [2.836115989820158e-66, 8.724931080676243e-84];
@@ -53,7 +53,7 @@ fn reduce_g<const FMA: bool>(x: DD, k: f64, c: &[f64]) -> DD {
 /// sin and cos of `b` by Horner evaluation of their Taylor series with
 /// `n` terms each, the divisions by exact integers.
 #[inline(always)]
-fn sin_cos_series(b: DD, n: usize) -> (DD, DD) {
+pub(super) fn sin_cos_series(b: DD, n: usize) -> (DD, DD) {
     let b2 = b.sqr();
     // sin b = b (1 - b^2/(2*3) (1 - b^2/(4*5) (1 - ...))), cos alike
     let mut s = DD::ONE;

@@ -23,16 +23,12 @@
 
 use super::eft::{fast_two_sum, two_sum};
 use super::fma_path::{mul_dd_g, mul_f64_g, two_prod_g};
+use super::trig::{sin_cos_series, PIO2};
 use super::DD;
 use std::sync::OnceLock;
 
-/// pi/256 in four parts (the pi/2 parts of trig.rs divided by 128).
-const PI256: [f64; 4] = [
-    std::f64::consts::FRAC_PI_2 / 128.0,
-    6.123233995736766e-17 / 128.0,
-    -1.4973849048591698e-33 / 128.0,
-    5.562271104316826e-50 / 128.0,
-];
+/// pi/256 in four parts (the pi/2 parts of trig.rs divided by 128, exact).
+const PI256: [f64; 4] = [PIO2[0] / 128.0, PIO2[1] / 128.0, PIO2[2] / 128.0, PIO2[3] / 128.0];
 const INV_PI256: f64 = 256.0 / std::f64::consts::PI;
 /// Largest |m| of the fast path (|x| < 2^23 pi/256 ~ 1.03e5 rad).
 pub(super) const FAST_MAX_M: f64 = 8_388_608.0;
@@ -57,14 +53,7 @@ fn table() -> &'static [(DD, DD); 65] {
         std::array::from_fn(|j| {
             let j = j as f64;
             let node = DD::from_prod(j, PI256[0]) + DD::from_prod(j, PI256[1]) + DD::from_prod(j, PI256[2]);
-            let y = node.sqr();
-            let (mut s, mut c) = (DD::ONE, DD::ONE);
-            for k in (1..28).rev() {
-                let k = k as f64;
-                s = 1.0 - y * s / ((2.0 * k) * (2.0 * k + 1.0));
-                c = 1.0 - y * c / ((2.0 * k - 1.0) * (2.0 * k));
-            }
-            (node * s, c)
+            sin_cos_series(node, 28)
         })
     })
 }
