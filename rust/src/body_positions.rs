@@ -11,6 +11,7 @@
 
 use crate::dd::DD;
 use crate::rk::lincomb::poly_eval;
+use crate::rk::step_containing;
 use crate::rk::Solution;
 
 const DEG: usize = 9;
@@ -110,11 +111,7 @@ impl PositionTable {
     /// Index of the step whose closed interval holds t (the last step for
     /// its end time), None outside the span: the same step `eval_into` uses.
     pub fn step_of(&self, t: DD) -> Option<usize> {
-        let last = self.times.len() - 1;
-        if !(t >= self.times[0] && t <= self.times[last]) {
-            return None;
-        }
-        Some((self.times.partition_point(|&x| x <= t) - 1).min(last - 1))
+        step_containing(&self.times, t)
     }
 
     /// The first out.len() (<= 3n) position components at t (x, y, z per

@@ -24,6 +24,7 @@ use crate::dd::DD;
 use crate::dd::fma_path::{fma_dispatch, mul_dd_g};
 #[cfg(target_arch = "x86_64")]
 use crate::dd::simd4;
+use crate::rk::step_containing;
 use crate::rk::Solution;
 
 const N: usize = 10;
@@ -162,11 +163,7 @@ impl SatPositions {
     /// The step's coefficients, its kind, and theta = (tau - tau_i)/h (None
     /// when tau is the step's start, whose state is stored exactly).
     fn step_at(&self, tau: DD) -> Option<(&[[DD; COMPONENTS]], bool, Option<DD>)> {
-        let last = self.times.len() - 1;
-        if !(tau >= self.times[0] && tau <= self.times[last]) {
-            return None;
-        }
-        let i = (self.times.partition_point(|&x| x <= tau) - 1).min(last - 1);
+        let i = step_containing(&self.times, tau)?;
         let a = &self.coef[i * N..(i + 1) * N];
         let theta = (tau != self.times[i]).then(|| (tau - self.times[i]) / (self.times[i + 1] - self.times[i]));
         Some((a, self.geocentric[i], theta))

@@ -80,13 +80,9 @@ impl Solution {
         if m > self.dim {
             return Err(RkError::DimensionMismatch { expected: self.dim, got: m });
         }
-        let (t0, t1) = self.t_span();
-        if !(t >= t0 && t <= t1) {
+        let Some(i) = step_containing(&self.times, t) else {
             return Err(RkError::OutsideSpan { t: t.hi });
-        }
-        // last step start <= t, clamped to the last step
-        let n = self.steps();
-        let i = (self.times.partition_point(|&x| x <= t) - 1).min(n - 1);
+        };
         if t == self.times[i] {
             out.copy_from_slice(&self.step_state(i)[..m]);
             return Ok(());
@@ -112,3 +108,17 @@ impl Solution {
         Ok(out)
     }
 }
+/// The step i of the step endpoints `times` with times[i] <= t <=
+/// times[i + 1]: the last step starting at or before t, clamped to the last
+/// step (so a step's end time belongs to the step before it only at the
+/// span's end). None outside [times[0], times[last]], for NaN, or with no
+/// step. Shared by every per-step table (the dense output, the bodies' and
+/// the satellites' positions tables), so all of them pick the same piece.
+pub(crate) fn step_containing(times: &[DD], t: DD) -> Option<usize> {
+    let n = times.len().checked_sub(1).filter(|&n| n > 0)?;
+    if !(t >= times[0] && t <= times[n]) {
+        return None;
+    }
+    Some((times.partition_point(|&x| x <= t) - 1).min(n - 1))
+}
+

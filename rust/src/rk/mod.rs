@@ -18,6 +18,7 @@ mod step;
 pub mod verner98_tableau;
 
 pub use dense::Solution;
+pub(crate) use dense::step_containing;
 
 use crate::dd::DD;
 use std::fmt;
