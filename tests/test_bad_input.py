@@ -40,6 +40,28 @@ def corrupt_spk(tmp_path):
     return p
 
 
+def spk_without_planets(tmp_path):
+    """An excerpt of DE421 (Dec 2018) with the Earth, Moon and Sun segments only (jplephem's excerpter)."""
+    from jplephem.daf import DAF
+    from jplephem.excerpter import write_excerpt
+    from jplephem.spk import SPK
+
+    from rps_rs.worldlines.ephemeris import default_spk_path
+
+    out = tmp_path / "earth-moon-sun.bsp"
+    with open(default_spk_path(), "rb") as f:
+        spk = SPK(DAF(f))
+        keep = [s for s, seg in zip(spk.daf.summaries(), spk.segments) if seg.target in (3, 10, 301, 399)]
+        with open(out, "w+b") as o:
+            write_excerpt(spk, o, 2458450.5, 2458490.5, keep)
+    return str(out)
+
+
+def map_19h(tmp_path):
+    """argv of the paper's 19 h / 15000 km map into tmp_path / "m" (flags may follow)."""
+    return ["map", "--satellites", "2,5,20,23", "--t-hours", "19", "--radius-km", "15000", "--out", str(tmp_path / "m")]
+
+
 def empty_spk(tmp_path):
     p = tmp_path / "empty.bsp"
     p.write_bytes(b"")
@@ -257,6 +279,39 @@ API_ROWS = [
         lambda p: integrate_orbits([1], case="j2", zonal=4),
         ValueError,
         r"zonal degree 4: the EGM2008 zonal terms are available with metric 'gcrs' only",
+    ),
+    (
+        "orbit-unknown-body",
+        lambda p: integrate_orbits([1], case="earth", metric="gcrs", bodies="moon,pluto"),
+        ValueError,
+        r"unknown body 'pluto': valid moon, sun, venus, mars, jupiter",
+    ),
+    (
+        "orbit-body-twice",
+        lambda p: integrate_orbits([1], case="earth", metric="gcrs", bodies=["mars", "mars"]),
+        ValueError,
+        r"body 'mars' appears twice: each body may appear once",
+    ),
+    (
+        "orbit-planet-with-paper-metric",
+        lambda p: integrate_orbits([1], case="all", bodies="jupiter"),
+        ValueError,
+        r"body 'jupiter' enters the GCRS metric only: valid with metric 'paper' moon, sun",
+    ),
+    (
+        "orbit-body-not-in-kernel",
+        lambda p: integrate_orbits([1], case="all", metric="gcrs", bodies="venus", spk=spk_without_planets(p)),
+        EphemerisError,
+        r"SPK kernel '.*earth-moon-sun\.bsp' does not hold body 'venus': it lacks segments \(center, target\) "
+        r"\[\(0, 2\)\]; bodies it holds: moon, sun",
+    ),
+    (
+        "track-unknown-metric",
+        lambda p: __import__("rps_rs").receiver_track(
+            0.0, 0.0, 0.0, "2024-03-20T00:00:00Z", 1.0, 600.0, "galileo-fs", "max-j", "all", p, metric="iau"
+        ),
+        ValueError,
+        r"unknown metric 'iau': valid paper, gcrs",
     ),
     (
         "orbit-duplicate-satellites",
@@ -507,6 +562,47 @@ CLI_ROWS = [
         "orbit-unknown-metric",
         lambda p: ["orbit", "--metric", "schwarzschild"],
         r"unknown metric 'schwarzschild': valid paper, gcrs",
+    ),
+    (
+        "orbit-unknown-body",
+        lambda p: ["orbit", "--metric", "gcrs", "--bodies", "venus,ceres"],
+        r"unknown body 'ceres': valid moon, sun, venus, mars, jupiter",
+    ),
+    (
+        "map-planet-with-paper-metric",
+        lambda p: [*map_19h(p), "--bodies", "venus"],
+        r"body 'venus' enters the GCRS metric only: valid with metric 'paper' moon, sun",
+    ),
+    (
+        "map-zonal-7",
+        lambda p: [*map_19h(p), "--metric", "gcrs", "--zonal", "7"],
+        r"zonal degree 7 invalid: valid 2\.\.6",
+    ),
+    (
+        "track-unknown-metric",
+        lambda p: [
+            "track",
+            "--lat",
+            "0",
+            "--lon",
+            "0",
+            "--start",
+            "2024-03-20T00:00:00Z",
+            "--hours",
+            "1",
+            "--step-s",
+            "600",
+            "--metric",
+            "iau",
+            "--out",
+            str(p / "t"),
+        ],
+        r"unknown metric 'iau': valid paper, gcrs",
+    ),
+    (
+        "orbit-body-not-in-kernel",
+        lambda p: ["orbit", "--metric", "gcrs", "--bodies", "jupiter", "--spk", spk_without_planets(p)],
+        r"does not hold body 'jupiter': it lacks segments \(center, target\) \[\(0, 5\)\]",
     ),
     (
         "orbit-radius-inside-earth",

@@ -133,6 +133,7 @@ def orbit_integrate(
     prograde: bool = False,
     metric: str = "paper",
     zonal: int = 2,
+    bodies: Sequence[str] | None = None,
 ) -> OrbitSet: ...
 def gcrs_tidal(x_m: Sequence[float], d_m: Sequence[float]) -> tuple[float, float]: ...
 

@@ -12,6 +12,9 @@ __all__ = [
     "GM_EARTH_M3_S2",
     "GM_MOON_M3_S2",
     "GM_SUN_M3_S2",
+    "GM_VENUS_M3_S2",
+    "GM_MARS_SYSTEM_M3_S2",
+    "GM_JUPITER_SYSTEM_M3_S2",
     "R_EARTH_M",
     "J2_EARTH",
     "G_SI",
@@ -31,6 +34,11 @@ GM_EARTH_M3_S2 = 3.986004418e14
 GM_MOON_M3_S2 = 4.902800066e12
 #: GM of the Sun, m^3/s^2 (preset).
 GM_SUN_M3_S2 = 1.32712440041e20
+#: GM of Venus, of the Mars system and of the Jupiter system, m^3/s^2: DE440/DE441 (Park et al. 2021,
+#: AJ 161, 105, Table 8); only the GCRS metric's ``bodies=`` use them.
+GM_VENUS_M3_S2 = 3.24858592e14
+GM_MARS_SYSTEM_M3_S2 = 4.2828375816e13
+GM_JUPITER_SYSTEM_M3_S2 = 1.267127641e17
 #: Equatorial radius of the Earth, the J2 reference radius, m (preset).
 R_EARTH_M = 6_378_137.0
 #: Second zonal harmonic of the Earth (preset); symmetry axis = frame z axis.

@@ -11,6 +11,13 @@ pub const GM_EARTH_M3_S2: f64 = 3.986004418e14;
 pub const GM_MOON_M3_S2: f64 = 4.902800066e12;
 /// GM of the Sun, m^3/s^2 (preset).
 pub const GM_SUN_M3_S2: f64 = 1.32712440041e20;
+/// GM of Venus, of the Mars system and of the Jupiter system, m^3/s^2, the
+/// values of the JPL ephemerides DE440/DE441 (Park et al. 2021, AJ 161, 105,
+/// Table 8: 324858.592000, 42828.375816 and 126712764.100000 km^3/s^2); only
+/// the GCRS metric's tidal potential (`--bodies`) and the bodies' motion use them.
+pub const GM_VENUS_M3_S2: f64 = 3.248_585_92e14;
+pub const GM_MARS_SYSTEM_M3_S2: f64 = 4.282_837_581_6e13;
+pub const GM_JUPITER_SYSTEM_M3_S2: f64 = 1.267_127_641e17;
 /// Equatorial radius of the Earth, the J2 reference radius, m (preset).
 pub const R_EARTH_M: f64 = 6_378_137.0;
 /// Second zonal harmonic of the Earth (preset); axis = frame z axis.

@@ -39,6 +39,7 @@ from ..receivers.timescales import utc_after
 from ..receivers.visibility import occultation, visibility
 from ..worldlines.constellations import candidate_satellites, orbital_elements, satellite_worldlines
 from ..worldlines.ephemeris import PRESET_EPOCH_UTC
+from ..worldlines.metric import metric_choice
 from . import users
 from .pipeline import MapRun, summarise, validate_case, validate_cutoff_km, validate_direction, write_map_files
 from .solvers import MAP_STATUS_CODES
@@ -72,6 +73,9 @@ def in_view_map(
     epoch: str = PRESET_EPOCH_UTC,
     pdf: bool = False,
     on_chunk: Optional[Callable[[int, int], None]] = None,
+    metric: str = "paper",
+    zonal: int = 2,
+    bodies=(),
 ) -> MapRun:
     """Compute and write one U-error map of users who choose among the satellites in view.
 
@@ -111,6 +115,9 @@ def in_view_map(
         Also write ``map.pdf``.
     on_chunk : callable or None, optional
         ``on_chunk(done, total)`` after each block of users.
+    metric, zonal, bodies : optional
+        The metric of the perturbed world lines, as :func:`~rps_rs.worldlines.metric.metric_choice`
+        takes them (default the paper's, nothing added).
 
     Returns
     -------
@@ -132,6 +139,7 @@ def in_view_map(
     if select not in RULES:
         raise ValueError(f"select: unknown rule {select!r}; valid: {', '.join(RULES)}")
     case = validate_case(case)
+    choice = metric_choice(metric, zonal, bodies)
     direction = validate_direction(direction)
     cutoff = validate_cutoff_km(cutoff_km)
     if surface is not None and surface not in SURFACES:
@@ -171,13 +179,15 @@ def in_view_map(
         "visibility": True if surface else bool(visibility_on),
         "pdf": bool(pdf),
         "codes": asdict(MAP_STATUS_CODES),
+        **choice.summary_items(),
     }
     job = stages.JobDir(out_dir, min_free_bytes=npix * 8 * 16 + 16 * 2**20)
     if job.is_complete(STAGE_NAME, params):
         return MapRun(job.path, json.loads((job.path / "summary.json").read_text()), True)
 
     t0 = time.perf_counter()
-    lines = satellite_worldlines(ids, epoch, case, None if case == "nominal" else (hours * 3600.0 + 1.0) * C_M_S)
+    span_m = None if case == "nominal" else (hours * 3600.0 + 1.0) * C_M_S
+    lines = satellite_worldlines(ids, epoch, case, span_m, metric=choice)
     worldlines_wall_s = time.perf_counter() - t0
     t0 = time.perf_counter()
     sphere = None if r_km is None else users.healpix_users(n_side, r_km * 1000.0, hours).events_dd
@@ -242,8 +252,10 @@ def in_view_map(
         n_too_few_in_view=int(np.sum(res.status == Status.TOO_FEW_IN_VIEW)),
         n_visible_min=int(res.n_visible.min()),
         n_visible_max=int(res.n_visible.max()),
+        **choice.summary_items(),
     )
     where = f"WGS84 h = {float(height_m):g} m" if surface else f"R = {r_km:g} km"
     title = f"Δ_d (km)   t = {hours:g} h   {where}   {select} of {', '.join(names)}   case {case}"
+    title += choice.title_suffix()
     job.run_stage(STAGE_NAME, params, lambda st: write_map_files(st, arrays, summary, title, cutoff, pdf))
     return MapRun(job.path, summary, False)

@@ -7,7 +7,9 @@ pipeline does not depend on which solver fills the arrays):
 ``build_worldlines(satellites=(a, b, c, d), case=str, t_hours=float) -> object``
     The world lines the positioning needs (nominal and, unless ``case`` is
     ``"nominal"``, perturbed). Raise ValueError if ``t_hours`` is outside
-    their span. Timed as ``worldlines_wall_s``.
+    their span. Timed as ``worldlines_wall_s``. When the object has a ``metric``
+    attribute (a :class:`~rps_rs.worldlines.metric.MetricChoice`) other than the
+    paper's, the summary records ``metric``, ``zonal`` and ``bodies`` and the title says it.
 ``compute(events_dd, worldlines, direction) -> mapping``
     ``events_dd``: (N, 4, 2) user events (t, x, y, z) in metres as (hi, lo)
     pairs. Returns arrays of length N in the same order: ``delta_d_m``,
@@ -40,6 +42,7 @@ from ..errors import RpsError
 from ..io import outputs, stages
 from ..paper import style
 from ..positioning.u_error import DIRECTIONS
+from ..worldlines.metric import MetricChoice
 from ..worldlines.orbits import CASES as PERTURBATION_CASES
 from . import files, users
 
@@ -365,6 +368,11 @@ def uerror_map(
         status_codes=asdict(codes),
     )
     title = files.map_title("Δ_d (km)", t_hours=hours, radius_km=r_km, satellites=sats, case=case)
+    # world lines of another metric than the paper's say so (the paper's maps keep their files)
+    choice = getattr(worldlines, "metric", None)
+    if isinstance(choice, MetricChoice):
+        summary.update(choice.summary_items())
+        title += choice.title_suffix()
     job.run_stage(STAGE_NAME, params, lambda st: write_map_files(st, arrays, summary, title, cutoff, pdf))
     return MapRun(job.path, summary, False)
 

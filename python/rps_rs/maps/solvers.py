@@ -7,7 +7,7 @@ world lines integrated in double-double (Appendix C,
 :mod:`rps_rs.worldlines.orbits`), XT and TX (:mod:`rps_rs.positioning`).
 
 Perturbed world lines are integrated once per (satellites, case, epoch,
-rtol, spk, prograde) and reused by every map that needs them.
+rtol, spk, prograde, metric) and reused by every map that needs them.
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ from ..positioning.emission import emission_coordinates
 from ..positioning.status import Status
 from ..positioning.u_error import u_errors
 from ..worldlines.ephemeris import PRESET_EPOCH_UTC, default_spk_path
+from ..worldlines.metric import PAPER, MetricChoice
 from ..worldlines.orbits import DEFAULT_RTOL, OrbitResult, integrate_orbits
 from ..worldlines.pair import WorldLinePair, worldline_pair
 from . import users
@@ -57,6 +58,9 @@ class RealSolvers:
         Prograde constellation instead of the preset's literal retrograde formulas.
     periods : float
         Nominal periods integrated (the span of the perturbed world lines).
+    metric : rps_rs.worldlines.metric.MetricChoice
+        The metric of the perturbed geodesics (default the paper's,
+        :func:`~rps_rs.worldlines.metric.metric_choice` builds others).
     """
 
     epoch: str = PRESET_EPOCH_UTC
@@ -64,6 +68,7 @@ class RealSolvers:
     spk: str | None = None
     prograde: bool = False
     periods: float = 2.0
+    metric: MetricChoice = PAPER
 
     def description(self) -> str:
         """One paragraph for ``report.md``: world lines, integrator, solvers, direction of motion."""
@@ -72,9 +77,14 @@ class RealSolvers:
             if self.prograde
             else "retrograde, as the paper's formulas read (a = a0 - Omega gamma tau, inclination 124 deg)"
         )
+        geodesics = "g = eta + phi delta"
+        if not self.metric.is_default:
+            geodesics = f"the metric {self.metric.metric} (zonal degree {self.metric.zonal}, added bodies " + (
+                f"{', '.join(self.metric.bodies) or 'none'})"
+            )
         return (
             f"Galileo constellation of the paper preset, {motion}. Nominal world lines: circular "
-            f"Schwarzschild orbits (Appendix B). Perturbed world lines: geodesics of g = eta + phi delta "
+            f"Schwarzschild orbits (Appendix B). Perturbed world lines: geodesics of {geodesics} "
             f"integrated in double-double by the Verner 9(8) pair, rtol {self.rtol:g}, over {self.periods:g} "
             f"nominal periods from epoch {self.epoch} UTC, Moon and Sun from DE421. XT: safeguarded Newton "
             f"on the past light cones; TX: Coll-Ferrando-Morales-Lladosa closed formula, root nearest the "
@@ -178,6 +188,7 @@ class RealSolvers:
             self.spk,
             bool(self.prograde),
             float(self.periods),
+            self.metric,
         )
         if pair.tau_end_s is not None:
             t_s = float(t_hours) * 3600.0
@@ -293,8 +304,9 @@ class RealSolvers:
 
     def _radial_orbit(self, case: str, radius_m: float) -> OrbitResult:
         return _radial_orbit(
-            case, float(radius_m), self.epoch, self.periods, float(self.rtol), self.spk, bool(self.prograde)
-        )
+            case, float(radius_m), self.epoch, self.periods, float(self.rtol), self.spk, bool(self.prograde),
+            self.metric,
+        )  # fmt: skip
 
     def ephemeris_path(self) -> str:
         """The SPK kernel file the perturbed world lines read."""
@@ -304,12 +316,33 @@ class RealSolvers:
 
     def tag(self) -> str:
         """What identifies these solvers in a stage manifest (another tag never reuses a map)."""
-        return f"rps_rs real solvers rtol={self.rtol:g} prograde={self.prograde}"
+        tag = f"rps_rs real solvers rtol={self.rtol:g} prograde={self.prograde}"
+        if not self.metric.is_default:
+            tag += f" metric={self.metric.metric} zonal={self.metric.zonal} bodies={','.join(self.metric.bodies)}"
+        return tag
 
 
 @functools.lru_cache(maxsize=32)
 def _radial_orbit(
-    case: str, radius_m: float, epoch: str, periods: float, rtol: float, spk: str | None, prograde: bool
+    case: str,
+    radius_m: float,
+    epoch: str,
+    periods: float,
+    rtol: float,
+    spk: str | None,
+    prograde: bool,
+    metric: MetricChoice = PAPER,
 ) -> OrbitResult:
     # one integration serves both the figure's curve and the table's refined extrema
-    return integrate_orbits([1], case, "galileo", epoch, periods, rtol, radius_m=radius_m, spk=spk, prograde=prograde)
+    return integrate_orbits(
+        [1],
+        case,
+        "galileo",
+        epoch,
+        periods,
+        rtol,
+        radius_m=radius_m,
+        spk=spk,
+        prograde=prograde,
+        **metric.kwargs(),
+    )

@@ -35,6 +35,7 @@ from ..io import outputs, stages
 from ..positioning.in_view import RULES, InViewResult, position_in_view, validate_mask_deg
 from ..positioning.u_error import DIRECTIONS
 from ..worldlines.constellations import candidate_satellites, orbital_elements, satellite_worldlines
+from ..worldlines.metric import metric_choice
 from ..worldlines.orbits import CASES as PERTURBATION_CASES
 from .events import receiver_events
 from .timescales import coordinate_time_dd, utc_after
@@ -194,6 +195,9 @@ def receiver_track(
     direction: str = "paper",
     satellites=None,
     on_progress: Optional[Callable[[int, int], None]] = None,
+    metric: str = "paper",
+    zonal: int = 2,
+    bodies=(),
 ) -> TrackRun:
     """Position one Earth-fixed receiver at every epoch of a span and write the track.
 
@@ -229,6 +233,9 @@ def receiver_track(
         which are then the only candidates.
     on_progress : callable or None, optional
         ``on_progress(done, total)`` after each block of epochs.
+    metric, zonal, bodies : optional
+        The metric of the perturbed world lines, as :func:`~rps_rs.worldlines.metric.metric_choice`
+        takes them (default the paper's, nothing added).
 
     Returns
     -------
@@ -252,6 +259,7 @@ def receiver_track(
         raise ValueError(f"select: unknown rule {select!r}; valid: {', '.join(RULES)}")
     if case not in CASES:
         raise ValueError(f"case: unknown case {case!r}; valid cases: {', '.join(CASES)}")
+    choice = metric_choice(metric, zonal, bodies)
     if direction not in DIRECTIONS:
         raise ValueError(f"direction: unknown {direction!r}; valid: {', '.join(DIRECTIONS)}")
     ids, names, fixed = candidate_satellites(constellations, satellites, fixed=select == "fixed")
@@ -279,6 +287,7 @@ def receiver_track(
         "case": case,
         "mask_deg": mask,
         "direction": direction,
+        **choice.summary_items(),
     }
     job = stages.JobDir(out_dir, min_free_bytes=len(instants) * 400 + 16 * 2**20)
     if job.is_complete(STAGE_NAME, params):
@@ -287,7 +296,7 @@ def receiver_track(
         return TrackRun(job.path, json.loads((job.path / "summary.json").read_text()), True)
 
     tau_end_m = (span_h * 3600.0 + LEAD_S + 1.0) * C_M_S
-    lines = satellite_worldlines(ids, lead, case, None if case == "nominal" else tau_end_m)
+    lines = satellite_worldlines(ids, lead, case, None if case == "nominal" else tau_end_m, metric=choice)
     labels = [s.name for s in ids]
     parts: list[InViewResult] = []
     t_parts: list[np.ndarray] = []
@@ -317,11 +326,14 @@ def receiver_track(
         step_s=step,
         direction=direction,
         satellites=labels,
+        metric=choice.metric,
+        zonal=choice.zonal,
+        bodies=list(choice.bodies),
     )
     title = (
         f"{float(latitude_deg):.4f}°, {float(longitude_deg):.4f}°, {float(height_m):g} m; "
         f"{', '.join(names)}; {select}; case {case}; mask {mask:g}°"
-    )
+    ) + choice.title_suffix().replace("   ", "; ")
 
     def write(st: stages.Stage) -> None:
         from ..paper import style

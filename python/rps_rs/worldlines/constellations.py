@@ -82,6 +82,7 @@ import numpy as np
 from .. import _core
 from ..constants import C_M_S, GM_EARTH_M3_S2, R_EARTH_M
 from .ephemeris import PRESET_EPOCH_UTC, _parse_utc, tt_minus_utc_s
+from .metric import PAPER, MetricChoice
 from .orbits import CASES, DEFAULT_RTOL, integrate_orbits
 
 __all__ = [
@@ -793,6 +794,7 @@ def perturbed_worldlines_for(
     spk=None,
     preset_prograde: bool = False,
     galileo_fs: GalileoFsReference = GALILEO_FS_METADATA,
+    metric: MetricChoice = PAPER,
 ) -> _core.WorldLines:
     """Perturbed world lines of satellites of any constellation, integrated over the span a task needs.
 
@@ -817,6 +819,8 @@ def perturbed_worldlines_for(
         Relative tolerance of the integration (default the orbits module's).
     spk : str or None, optional
         SPK kernel file (default DE421 from skyfield-data).
+    metric : rps_rs.worldlines.metric.MetricChoice, optional
+        The metric of the geodesics (default the paper's).
 
     Returns
     -------
@@ -854,6 +858,7 @@ def perturbed_worldlines_for(
             circular=circ.rows() if circ is not None and with_circ else None,
             spk=spk,
             prograde=flag,
+            **metric.kwargs(),
         )
         # integrate_orbits puts the circular orbits first, then the numbered ones
         parts.append((res.worldlines(), (others if with_circ else []) + idx))
@@ -912,12 +917,13 @@ def satellite_worldlines(
     spk=None,
     preset_prograde: bool = False,
     galileo_fs: GalileoFsReference = GALILEO_FS_METADATA,
+    metric: MetricChoice = PAPER,
 ) -> SatelliteWorldLines:
     """Nominal and perturbed world lines of satellites of any constellation.
 
     Parameters
     ----------
-    satellites, epoch, case, tau_end_m, rtol, spk, preset_prograde, galileo_fs
+    satellites, epoch, case, tau_end_m, rtol, spk, preset_prograde, galileo_fs, metric
         As :func:`perturbed_worldlines_for`; ``case="nominal"`` integrates nothing.
 
     Returns
@@ -934,7 +940,15 @@ def satellite_worldlines(
     if case == "nominal":
         return SatelliteWorldLines(nominal, nominal, tuple(ids), case, epoch, None)
     perturbed = perturbed_worldlines_for(
-        ids, epoch, case, tau_end_m, rtol=rtol, spk=spk, preset_prograde=preset_prograde, galileo_fs=galileo_fs
+        ids,
+        epoch,
+        case,
+        tau_end_m,
+        rtol=rtol,
+        spk=spk,
+        preset_prograde=preset_prograde,
+        galileo_fs=galileo_fs,
+        metric=metric,
     )
     tau_end_s = min(perturbed.span(i)[1][0] for i in range(len(perturbed))) / C_M_S
     return SatelliteWorldLines(nominal, perturbed, tuple(ids), case, epoch, tau_end_s)

@@ -11,7 +11,10 @@ the paper preset fixes (for 2018-12-13 this gives TDB = UTC + 69.184 s). The
 kernel is evaluated at a two-part Julian date (whole day + fraction) so that
 no precision is lost to a single float64 Julian date (~0.4 us resolution).
 
-Segments (NAIF ids): Moon = (3,301) - (3,399); Sun = (0,10) - (0,3) - (3,399).
+Segments (NAIF ids): Moon = (3,301) - (3,399); Sun = (0,10) - (0,3) - (3,399);
+for ``bodies=`` of the GCRS metric, Venus = (0,2) - (0,3) - (3,399) (the Venus
+barycentre: Venus has no moons), the Mars system = (0,4) - (0,3) - (3,399) and
+the Jupiter system = (0,5) - (0,3) - (3,399) (barycentres, with the systems' GM).
 Frame: ICRF axes, as stored in the kernel.
 
 Units returned: position in metres and velocity in m/s (SI) by
@@ -39,6 +42,7 @@ __all__ = [
     "Ephemeris",
     "BodyStates",
     "geocentric_states",
+    "planet_terms",
 ]
 
 #: The paper preset's epoch (tau = 0 <-> t = 0).
@@ -48,6 +52,11 @@ _KM = 1000.0
 _DAY_S = 86400.0
 _MOON_PAIRS = [((3, 301), 1.0), ((3, 399), -1.0)]
 _SUN_PAIRS = [((0, 10), 1.0), ((0, 3), -1.0), ((3, 399), -1.0)]
+#: Geocentric planets (barycentres of their systems) of ``bodies=``, by name.
+_PLANET_PAIRS = {
+    name: [((0, bary), 1.0), ((0, 3), -1.0), ((3, 399), -1.0)]
+    for name, bary in (("venus", 2), ("mars", 4), ("jupiter", 5))
+}
 
 
 def default_spk_path() -> str:
@@ -212,6 +221,43 @@ class Ephemeris:
                 terms[row, j, 3:] = sign * np.asarray(v)
         return terms
 
+    def planet_terms(self, names, epoch=PRESET_EPOCH_UTC) -> np.ndarray:
+        """(len(names), 3, 6) signed segment outputs of geocentric planets at a UTC epoch (km, km/day).
+
+        Raises :class:`~rps_rs.errors.EphemerisError` when the kernel lacks a planet's segment and
+        ValueError for an unknown name or an epoch outside the segment's span.
+        """
+        jd1, jd2 = utc_to_tdb_jd(epoch)
+        terms = np.zeros((len(names), 3, 6))
+        for row, name in enumerate(names):
+            pairs = _PLANET_PAIRS.get(name)
+            if pairs is None:
+                raise ValueError(f"unknown planet {name!r}: valid {', '.join(_PLANET_PAIRS)}")
+            missing = sorted(key for key, _ in pairs if key not in self._segments)
+            if missing:
+                raise EphemerisError(
+                    f"SPK kernel {self.path!r} does not hold body {name!r}: it lacks segments (center, target) "
+                    f"{missing}; bodies it holds: {', '.join(self.bodies_held())}"
+                )
+            jd = jd1 + jd2
+            for key, _ in pairs:
+                seg = self._segments[key]
+                if not seg.start_jd <= jd <= seg.end_jd:
+                    raise ValueError(
+                        f"epoch {epoch} (TDB JD {jd:.6f}) outside the {name} segment of "
+                        f"{os.path.basename(self.path)}: valid {_jd_to_iso(seg.start_jd)} .. {_jd_to_iso(seg.end_jd)}"
+                    )
+            for j, (key, sign) in enumerate(pairs):
+                pos, vel = self._segments[key].compute_and_differentiate(jd1, jd2)
+                terms[row, j, :3] = sign * np.asarray(pos)
+                terms[row, j, 3:] = sign * np.asarray(vel)
+        return terms
+
+    def bodies_held(self) -> list:
+        """The ``bodies=`` names whose segments this kernel holds (the Moon and the Sun always)."""
+        held = ["moon", "sun"]
+        return held + [n for n, pairs in _PLANET_PAIRS.items() if all(k in self._segments for k, _ in pairs)]
+
     def geocentric(self, epoch=PRESET_EPOCH_UTC) -> BodyStates:
         """Geocentric Moon and Sun states at a UTC epoch (SI units, plus the raw segment terms)."""
         jd1, jd2 = utc_to_tdb_jd(epoch)
@@ -237,15 +283,24 @@ def _jd_to_iso(jd: float) -> str:
 _CACHE: dict = {}
 
 
+def _opened(spk) -> Ephemeris:
+    key = os.fspath(spk) if spk is not None else None
+    eph = _CACHE.get(key)
+    if eph is None:
+        eph = Ephemeris(spk)
+        _CACHE[key] = eph
+    return eph
+
+
 def geocentric_states(epoch=PRESET_EPOCH_UTC, spk=None) -> BodyStates:
     """Geocentric Moon and Sun states (SI) at a UTC epoch from DE421 or a user SPK file.
 
     Kernels are opened once per path and cached. Raises ValueError for an
     epoch outside the kernel span and EphemerisError for a missing/corrupt file.
     """
-    key = os.fspath(spk) if spk is not None else None
-    eph = _CACHE.get(key)
-    if eph is None:
-        eph = Ephemeris(spk)
-        _CACHE[key] = eph
-    return eph.geocentric(epoch)
+    return _opened(spk).geocentric(epoch)
+
+
+def planet_terms(names, epoch=PRESET_EPOCH_UTC, spk=None) -> np.ndarray:
+    """Signed segment outputs (len(names), 3, 6) of geocentric planets (:meth:`Ephemeris.planet_terms`)."""
+    return _opened(spk).planet_terms(list(names), epoch)

@@ -8,9 +8,10 @@ the 27 Galileo satellites in parallel. All lengths and times are metres
 ``(hi, lo)`` pairs.
 
 ``metric="gcrs"`` integrates the GCRS metric of IAU 2000 B1.3 instead
-(rust/src/dynamics/gcrs.rs), in geocentric coordinates.
+(rust/src/dynamics/gcrs.rs), in geocentric coordinates; ``zonal`` and
+``bodies`` add EGM2008 harmonics and further bodies (:mod:`.metric`).
 
-Raises ValueError for bad arguments (unknown case, metric, constellation or
+Raises ValueError for bad arguments (unknown case, metric, body, constellation or
 satellite; a satellite repeated or not an integer; circular orbits that are
 not 4 finite numbers; radius not finite or <= R_earth; rtol outside 1e-28..1e-12;
 periods outside (0, 100]; epoch outside the ephemeris) and
@@ -26,11 +27,13 @@ import numpy as np
 from .. import _core
 from ..constants import C_M_S
 from ..dd import format_decimal, to_float
-from .ephemeris import PRESET_EPOCH_UTC, Ephemeris, geocentric_states
+from .ephemeris import PRESET_EPOCH_UTC, Ephemeris, geocentric_states, planet_terms
+from .metric import MAX_ZONAL, METRICS, metric_choice
 
 __all__ = [
     "CASES",
     "METRICS",
+    "MAX_ZONAL",
     "GCRS_CONSTRAINT_NOTE",
     "DEFAULT_RTOL",
     "OrbitResult",
@@ -42,12 +45,6 @@ __all__ = [
 
 #: The paper's six perturbation cases.
 CASES = ("earth", "moon", "sun", "moon+sun", "j2", "all")
-#: Highest zonal degree of the GCRS metric's Earth (EGM2008 J3..J6; rust/src/constants.rs).
-MAX_ZONAL = 6
-#: The metrics of the satellites' geodesics: the paper's g = eta + phi delta (default) and the
-#: GCRS metric of IAU 2000 Resolution B1.3 (Soffel et al. 2003), Earth monopole + J2, the exact
-#: tidal potential of the Moon and the Sun, the Earth's gravitomagnetic potential.
-METRICS = ("paper", "gcrs")
 #: Default relative tolerance. Measured by convergence against rtol 1e-25
 #: (docs/design.md, "Satellite world lines"): the position error at tau_end
 #: after two periods is ~5.9e-12 m for Galileo (every case), 1.0e-11 m at
@@ -307,6 +304,7 @@ def integrate_orbits(
     prograde: bool = False,
     metric: str = "paper",
     zonal: int = 2,
+    bodies=(),
 ) -> OrbitResult:
     """Integrate perturbed satellites (geodesics of the paper's or the GCRS metric) and measure R(tau).
 
@@ -339,6 +337,11 @@ def integrate_orbits(
     zonal : int, optional
         With ``metric="gcrs"``: the highest zonal degree N in 2..6; J3..JN of EGM2008 (Pavlis et al.
         2012, tide-free, reference radius 6378136.3 m) are added to the case's Earth (default 2: none).
+    bodies : str or sequence of str, optional
+        Bodies added to the case's perturbers (:data:`~rps_rs.worldlines.metric.BODIES`: moon, sun,
+        venus, mars, jupiter; comma-separated in a string), integrated with the others from the kernel's
+        states at the epoch (always moving); venus, mars and jupiter with ``metric="gcrs"`` only, where
+        every body enters through its exact tidal potential. Default none.
 
     Returns
     -------
@@ -353,12 +356,7 @@ def integrate_orbits(
     RuntimeError
         If an integration fails.
     """
-    if not isinstance(metric, str) or metric not in METRICS:
-        raise ValueError(f"unknown metric {metric!r}: valid {', '.join(METRICS)}")
-    if isinstance(zonal, bool) or not isinstance(zonal, (int, np.integer)) or not 2 <= int(zonal) <= MAX_ZONAL:
-        raise ValueError(f"zonal degree {zonal!r} invalid: valid 2..{MAX_ZONAL}")
-    if int(zonal) > 2 and metric != "gcrs":
-        raise ValueError(f"zonal degree {zonal}: the EGM2008 zonal terms are available with metric 'gcrs' only")
+    choice = metric_choice(metric, zonal, bodies)
     sats = None if satellites is None else _satellite_numbers(satellites, constellation)
     circ = None if circular is None else _circular_orbits(circular)
     periods = _number("periods", periods, "0 < periods <= 100")
@@ -366,6 +364,9 @@ def integrate_orbits(
     if radius_m is not None:
         radius_m = _number("radius_m", radius_m, "finite radius > R_earth = 6378137 m")
     terms = geocentric_states(epoch, spk).terms_km
+    planets = [b for b in choice.bodies if b not in ("moon", "sun")]
+    if planets:
+        terms = np.concatenate([terms, planet_terms(planets, epoch, spk)])
     start = time.perf_counter()
     core = _core.orbit_integrate(
         terms,
@@ -377,8 +378,9 @@ def integrate_orbits(
         circular=circ,
         radius_m=radius_m,
         prograde=bool(prograde),
-        metric=metric,
-        zonal=int(zonal),
+        metric=choice.metric,
+        zonal=choice.zonal,
+        bodies=list(choice.bodies) or None,
     )
     wall = time.perf_counter() - start
     return OrbitResult(core, epoch, spk, wall)
@@ -438,12 +440,13 @@ def perturbed_worldlines(
     prograde=False,
     metric="paper",
     zonal=2,
+    bodies=(),
 ):
     """Geocentric perturbed world lines of ``satellites``, for positioning.
 
     Parameters
     ----------
-    satellites, case, constellation, epoch, periods, rtol, radius_m, spk, prograde, metric, zonal
+    satellites, case, constellation, epoch, periods, rtol, radius_m, spk, prograde, metric, zonal, bodies
         As :func:`integrate_orbits`.
 
     Returns
@@ -457,5 +460,5 @@ def perturbed_worldlines(
         As :func:`integrate_orbits`.
     """
     return integrate_orbits(
-        satellites, case, constellation, epoch, periods, rtol, radius_m, None, spk, prograde, metric, zonal
+        satellites, case, constellation, epoch, periods, rtol, radius_m, None, spk, prograde, metric, zonal, bodies
     ).worldlines()

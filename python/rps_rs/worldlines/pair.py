@@ -4,7 +4,7 @@ A U-error map needs both sets for its four satellites: the analytic circles
 (Appendix B) and the integrated perturbed geodesics (Appendix C,
 :mod:`rps_rs.worldlines.orbits`). :func:`worldline_pair` integrates the
 perturbed set once per (satellites, case, epoch, rtol, spk, prograde,
-periods) and reuses it for every map that asks again.
+periods, metric) and reuses it for every map that asks again.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 from .. import _core
 from ..constants import C_M_S
+from .metric import PAPER, MetricChoice
 from .orbits import integrate_orbits
 
 __all__ = ["WorldLinePair", "worldline_pair"]
@@ -35,6 +36,8 @@ class WorldLinePair:
     tau_end_s : float or None
         End of the perturbed span (proper time, s); None for the ``nominal``
         case, where both sets are the analytic circles.
+    metric : rps_rs.worldlines.metric.MetricChoice
+        The metric of ``perturbed`` (the map pipeline records it in the summary).
     """
 
     nominal: _core.WorldLines
@@ -42,11 +45,19 @@ class WorldLinePair:
     case: str
     satellites: tuple[int, ...]
     tau_end_s: float | None
+    metric: MetricChoice = PAPER
 
 
 @functools.lru_cache(maxsize=16)
 def worldline_pair(
-    satellites: tuple[int, ...], case: str, epoch: str, rtol: float, spk: str | None, prograde: bool, periods: float
+    satellites: tuple[int, ...],
+    case: str,
+    epoch: str,
+    rtol: float,
+    spk: str | None,
+    prograde: bool,
+    periods: float,
+    metric: MetricChoice = PAPER,
 ) -> WorldLinePair:
     """The nominal and perturbed world lines of Galileo ``satellites`` (cached).
 
@@ -67,6 +78,8 @@ def worldline_pair(
         Prograde instead of the preset's retrograde formulas.
     periods : float
         Nominal proper-time periods to integrate.
+    metric : rps_rs.worldlines.metric.MetricChoice, optional
+        The metric of the perturbed geodesics (default the paper's).
 
     Returns
     -------
@@ -79,7 +92,17 @@ def worldline_pair(
     """
     nominal = _core.WorldLines.nominal("galileo", list(satellites), prograde=prograde)
     if case == "nominal":
-        return WorldLinePair(nominal, nominal, case, satellites, None)
-    res = integrate_orbits(list(satellites), case, "galileo", epoch, periods, rtol, spk=spk, prograde=prograde)
+        return WorldLinePair(nominal, nominal, case, satellites, None, metric)
+    res = integrate_orbits(
+        list(satellites),
+        case,
+        "galileo",
+        epoch,
+        periods,
+        rtol,
+        spk=spk,
+        prograde=prograde,
+        **metric.kwargs(),
+    )
     tau_end_s = min(res.tau_end_m(i) for i in range(len(satellites))) / C_M_S
-    return WorldLinePair(nominal, res.worldlines(), case, satellites, tau_end_s)
+    return WorldLinePair(nominal, res.worldlines(), case, satellites, tau_end_s, metric)

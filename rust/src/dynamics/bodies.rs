@@ -5,34 +5,62 @@
 //!
 //! Units c = 1: t and positions in metres, velocities v/c, GM in metres
 //! (GM/c^2). The Earth starts at the origin at rest; the Moon and the Sun
-//! (only those switched on) start from their geocentric ephemeris states.
+//! (only those switched on; with the GCRS metric also Venus and the Mars and
+//! Jupiter systems) start from their geocentric ephemeris states.
 //! With no body besides the Earth there is nothing to integrate: the Earth
 //! stays at the origin for every t.
 
-use crate::constants::{gm_m, C_M_S, GM_EARTH_M3_S2, GM_MOON_M3_S2, GM_SUN_M3_S2};
+use crate::constants::{
+    gm_m, C_M_S, GM_EARTH_M3_S2, GM_JUPITER_SYSTEM_M3_S2, GM_MARS_SYSTEM_M3_S2, GM_MOON_M3_S2, GM_SUN_M3_S2,
+    GM_VENUS_M3_S2,
+};
 use crate::dd::DD;
 use crate::dynamics::body_positions::PositionTable;
 use crate::rk::{integrate, OdeSystem, RkError, RkOptions, RkStats, Solution};
 use std::ops::Range;
 
-/// At most Earth, Moon, Sun.
-pub const MAX_BODIES: usize = 3;
+/// At most Earth, Moon, Sun, Venus, Mars, Jupiter.
+pub const MAX_BODIES: usize = 6;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Body {
     Earth,
     Moon,
     Sun,
+    /// Venus (the planet).
+    Venus,
+    /// The Mars system (barycentre, GM of the system).
+    Mars,
+    /// The Jupiter system (barycentre, GM of the system).
+    Jupiter,
 }
 
+/// The bodies `--bodies` may name beyond the Earth, in state order.
+pub const BODY_NAMES: [&str; 5] = ["moon", "sun", "venus", "mars", "jupiter"];
+
 impl Body {
-    /// GM / c^2 in metres (preset values).
+    /// GM / c^2 in metres (preset values for the Earth, Moon and Sun; DE440's for the planets).
     pub fn gm_m(self) -> DD {
         gm_m(match self {
             Body::Earth => GM_EARTH_M3_S2,
             Body::Moon => GM_MOON_M3_S2,
             Body::Sun => GM_SUN_M3_S2,
+            Body::Venus => GM_VENUS_M3_S2,
+            Body::Mars => GM_MARS_SYSTEM_M3_S2,
+            Body::Jupiter => GM_JUPITER_SYSTEM_M3_S2,
         })
+    }
+
+    /// The body of a `BODY_NAMES` entry.
+    pub fn parse(name: &str) -> Option<Body> {
+        match name {
+            "moon" => Some(Body::Moon),
+            "sun" => Some(Body::Sun),
+            "venus" => Some(Body::Venus),
+            "mars" => Some(Body::Mars),
+            "jupiter" => Some(Body::Jupiter),
+            _ => None,
+        }
     }
 }
 
@@ -139,7 +167,7 @@ impl BodiesSolution {
         Ok(BodiesSolution { bodies, gm, sol: Some(sol), table, t_end })
     }
 
-    /// Number of propagated bodies, the Earth included (1..=3).
+    /// Number of propagated bodies, the Earth included (1..=MAX_BODIES).
     pub fn n_bodies(&self) -> usize {
         self.bodies.len()
     }

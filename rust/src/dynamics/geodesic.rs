@@ -13,7 +13,11 @@
 use crate::constants::{J2_EARTH, R_EARTH_M};
 use crate::dd::fma_path::fma_dispatch;
 use crate::dd::{div_dd_alg17, DD};
-use crate::dynamics::bodies::{BodiesSolution, MAX_BODIES};
+use crate::dynamics::bodies::BodiesSolution;
+
+/// The paper's metric has at most the Earth, the Moon and the Sun (the
+/// planets of `--bodies` enter the GCRS metric only).
+pub const PAPER_BODIES: usize = 3;
 use crate::rk::lincomb::{dot, mul};
 use crate::rk::OdeSystem;
 use std::ops::Range;
@@ -47,7 +51,7 @@ impl Case {
 /// phi and its spatial gradient at a point, given the bodies' positions
 /// (index 0 = Earth) and their GM/c^2.
 pub struct Potential {
-    gm: [DD; MAX_BODIES],
+    gm: [DD; PAPER_BODIES],
     n: usize,
     /// J2 GM_E R_E^2 (m^3), when J2 is on.
     k_j2: Option<DD>,
@@ -55,19 +59,19 @@ pub struct Potential {
 
 impl Potential {
     pub fn new(bodies: &BodiesSolution, j2: bool) -> Potential {
-        let mut gm = [DD::ZERO; MAX_BODIES];
+        let mut gm = [DD::ZERO; PAPER_BODIES];
         for (i, g) in gm.iter_mut().enumerate().take(bodies.n_bodies()) {
             *g = bodies.gm(i);
         }
         let r_e = DD::from_f64(R_EARTH_M);
         let k_j2 = j2.then(|| gm[0] * r_e * r_e * J2_EARTH);
-        Potential { gm, n: bodies.n_bodies(), k_j2 }
+        Potential { gm, n: bodies.n_bodies().min(PAPER_BODIES), k_j2 }
     }
 
     /// The Earth's terms alone (monopole GM/c^2 = `gm_earth`, J2 when `j2`),
     /// the same operations as `new` for body 0.
     pub fn earth_only(gm_earth: DD, j2: bool) -> Potential {
-        let mut gm = [DD::ZERO; MAX_BODIES];
+        let mut gm = [DD::ZERO; PAPER_BODIES];
         gm[0] = gm_earth;
         let r_e = DD::from_f64(R_EARTH_M);
         let k_j2 = j2.then(|| gm[0] * r_e * r_e * J2_EARTH);
@@ -85,7 +89,7 @@ impl Potential {
     fn eval_impl<const FMA: bool>(&self, x: &[DD], body_pos: &[DD]) -> (DD, [DD; 3]) {
         let mut phi = DD::ZERO;
         // the gradient's terms (weight, coordinate difference) per component
-        let mut terms = [[(DD::ZERO, DD::ZERO); MAX_BODIES + 2]; 3];
+        let mut terms = [[(DD::ZERO, DD::ZERO); PAPER_BODIES + 2]; 3];
         let mut n_terms = [0usize; 3];
         for b in 0..self.n {
             let d = [x[0] - body_pos[3 * b], x[1] - body_pos[3 * b + 1], x[2] - body_pos[3 * b + 2]];

@@ -7,7 +7,7 @@ use super::worldlines::{eval_status, read_dd_column, write_dd_column, SharedLine
 use crate::constants::deg;
 use crate::constants::MAX_ZONAL;
 use crate::dd::DD;
-use crate::dynamics::bodies::{state_from_spk_terms, BodiesSolution, Body};
+use crate::dynamics::bodies::{state_from_spk_terms, BodiesSolution, Body, BODY_NAMES};
 use crate::dynamics::gcrs::tidal;
 use crate::dynamics::geodesic::{Case, CASE_NAMES};
 use crate::dynamics::{Metric, METRIC_NAMES};
@@ -45,6 +45,8 @@ pub struct OrbitSet {
     labels: Vec<String>,
     case: String,
     metric: Metric,
+    /// The bodies named beyond the case's (labels only).
+    extra: Vec<String>,
     bodies_wall_s: f64,
 }
 
@@ -103,19 +105,52 @@ fn parse_orbits(
     Ok((orbits, labels))
 }
 
-fn body_initial_states(case: Case, terms_km: &PyReadonlyArray3<'_, f64>) -> PyResult<Vec<(Body, [DD; 6])>> {
+/// The bodies beyond the Earth, in state order: the case's Moon and Sun and
+/// those `extra` names (Moon, Sun, Venus, Mars, Jupiter; a name already in
+/// the case adds nothing). ValueError for an unknown name.
+fn bodies_on(case: Case, extra: &[String]) -> PyResult<Vec<Body>> {
+    let mut want = Vec::new();
+    for name in extra {
+        let b = Body::parse(name)
+            .ok_or_else(|| PyValueError::new_err(format!("unknown body '{name}': valid {}", BODY_NAMES.join(", "))))?;
+        want.push(b);
+    }
+    let order = [(Body::Moon, case.moon), (Body::Sun, case.sun), (Body::Venus, false), (Body::Mars, false)];
+    let order = order.into_iter().chain([(Body::Jupiter, false)]);
+    Ok(order.filter(|(b, on)| *on || want.contains(b)).map(|(b, _)| b).collect())
+}
+
+/// Row of `bodies_terms_km` holding `body`: Moon 0, Sun 1, then the planets
+/// in the order `extra` names them.
+fn terms_row(body: Body, extra: &[String]) -> usize {
+    match body {
+        Body::Moon => 0,
+        Body::Sun => 1,
+        _ => {
+            let planets = extra.iter().filter(|n| !matches!(n.as_str(), "moon" | "sun"));
+            2 + planets.take_while(|n| Body::parse(n) != Some(body)).count()
+        }
+    }
+}
+
+fn body_initial_states(
+    case: Case,
+    extra: &[String],
+    terms_km: &PyReadonlyArray3<'_, f64>,
+) -> PyResult<Vec<(Body, [DD; 6])>> {
     let a = terms_km.as_array();
     let sh = a.shape();
-    if sh[0] != 2 || sh[2] != 6 {
+    let n_planets = extra.iter().filter(|n| !matches!(n.as_str(), "moon" | "sun")).count();
+    if sh[0] != 2 + n_planets || sh[2] != 6 {
         return Err(PyValueError::new_err(format!(
-            "bodies_terms_km: expected shape (2, K, 6) (rows Moon, Sun; K signed SPK terms; km and km/day), got {sh:?}"
+            "bodies_terms_km: expected shape ({}, K, 6) (rows Moon, Sun, then the planets of `bodies` in order; \
+             K signed SPK terms; km and km/day), got {sh:?}",
+            2 + n_planets
         )));
     }
     let mut out = Vec::new();
-    for (on, row, body) in [(case.moon, 0, Body::Moon), (case.sun, 1, Body::Sun)] {
-        if !on {
-            continue;
-        }
+    for body in bodies_on(case, extra)? {
+        let row = terms_row(body, extra);
         let mut terms = Vec::new();
         for j in 0..sh[1] {
             let mut t = [0.0; 6];
@@ -140,10 +175,12 @@ fn body_initial_states(case: Case, terms_km: &PyReadonlyArray3<'_, f64>) -> PyRe
 /// optionally replaced by `radius_m`) and/or `circular` (radius_m, Theta,
 /// psi, a0 in degrees). `metric`: 'paper' (the paper's g = eta + phi delta)
 /// or 'gcrs' (IAU 2000 B1.3); `zonal` N in 2..=6 adds EGM2008's J3..JN to
-/// the Earth of the GCRS metric (2: none). Raises ValueError for bad
-/// arguments, RuntimeError if an integration fails.
+/// the Earth of the GCRS metric (2: none); `bodies` names bodies added to
+/// the case's (moon, sun, venus, mars, jupiter; the planets with metric
+/// 'gcrs' only, their terms in the rows after the Sun's). Raises ValueError
+/// for bad arguments, RuntimeError if an integration fails.
 #[pyfunction]
-#[pyo3(signature = (bodies_terms_km, case, periods, rtol, constellation="galileo", satellites=None, circular=None, radius_m=None, prograde=false, metric="paper", zonal=2))]
+#[pyo3(signature = (bodies_terms_km, case, periods, rtol, constellation="galileo", satellites=None, circular=None, radius_m=None, prograde=false, metric="paper", zonal=2, bodies=None))]
 #[allow(clippy::too_many_arguments)] // one parameter per argument of the Python signature (pinned API)
 fn orbit_integrate(
     py: Python<'_>,
@@ -158,7 +195,9 @@ fn orbit_integrate(
     prograde: bool,
     metric: &str,
     zonal: i64,
+    bodies: Option<Vec<String>>,
 ) -> PyResult<OrbitSet> {
+    let extra = bodies.unwrap_or_default();
     let mut m = Metric::parse(metric).ok_or_else(|| {
         PyValueError::new_err(format!("unknown metric '{metric}': valid {}", METRIC_NAMES.join(", ")))
     })?;
@@ -181,7 +220,12 @@ fn orbit_integrate(
     for o in &orbits {
         check_orbit(o, periods).map_err(value_error)?;
     }
-    let init = body_initial_states(c, &bodies_terms_km)?;
+    let init = body_initial_states(c, &extra, &bodies_terms_km)?;
+    if m == Metric::Paper {
+        if let Some((b, _)) = init.iter().find(|(b, _)| !matches!(b, Body::Moon | Body::Sun)) {
+            return Err(value_error(OrbitError::PaperBody(format!("{b:?}").to_lowercase())));
+        }
+    }
     let t_end = bodies_t_end_m(&orbits, periods);
     let (bodies, bodies_wall_s, results) = py
         .allow_threads(|| {
@@ -204,7 +248,7 @@ fn orbit_integrate(
         })
         .map_err(value_error)?;
     let runs = results.into_iter().collect::<Result<Vec<_>, _>>().map_err(PyRuntimeError::new_err)?;
-    Ok(OrbitSet { bodies, runs, labels, case: case.to_string(), metric: m, bodies_wall_s })
+    Ok(OrbitSet { bodies, runs, labels, case: case.to_string(), metric: m, extra, bodies_wall_s })
 }
 
 type Evaluated<'py> = (Bound<'py, PyArray3<f64>>, Bound<'py, PyArray1<i8>>);
@@ -367,6 +411,7 @@ impl OrbitSet {
             Metric::Gcrs { zonal: 2 } => ":gcrs".to_string(),
             Metric::Gcrs { zonal } => format!(":gcrs:zonal{zonal}"),
         };
+        let tail = self.extra.iter().fold(tail, |t, b| format!("{t}+{b}"));
         WorldLines::from_lines(lines, self.labels.iter().map(|l| format!("{l}:{}{tail}", self.case)).collect())
     }
 }

@@ -8,7 +8,7 @@
 
 use crate::constants::R_EARTH_M;
 use crate::dd::DD;
-use crate::dynamics::bodies::BodiesSolution;
+use crate::dynamics::bodies::{BodiesSolution, Body};
 use crate::dynamics::gcrs::GcrsGeodesic;
 use crate::dynamics::geodesic::{Case, Geodesic};
 use crate::dynamics::Metric;
@@ -41,6 +41,8 @@ pub enum OrbitError {
         have_t_m: f64,
     },
     Integration(RkError),
+    /// A body beyond the Moon and the Sun with the paper's metric.
+    PaperBody(String),
 }
 
 impl std::fmt::Display for OrbitError {
@@ -55,6 +57,9 @@ impl std::fmt::Display for OrbitError {
                 write!(f, "bodies integrated to t = {have_t_m:e} m but the satellite needs t = {need_t_m:e} m")
             }
             OrbitError::Integration(e) => write!(f, "integration failed: {e}"),
+            OrbitError::PaperBody(b) => {
+                write!(f, "body '{b}' enters the GCRS metric only: valid with metric 'paper' the case's Moon and Sun")
+            }
         }
     }
 }
@@ -244,6 +249,11 @@ pub fn integrate_satellite(
     let need = nominal.gamma * tau_end * (1.0 + 0.5 * BODIES_SPAN_MARGIN);
     if need > bodies.t_span().1 {
         return Err(OrbitError::BodiesTooShort { need_t_m: need.to_f64(), have_t_m: bodies.t_span().1.to_f64() });
+    }
+    if metric == Metric::Paper {
+        if let Some(b) = bodies.bodies().iter().find(|b| !matches!(b, Body::Earth | Body::Moon | Body::Sun)) {
+            return Err(OrbitError::PaperBody(format!("{b:?}").to_lowercase()));
+        }
     }
     let start = Instant::now();
     let (x0, u_nom) = nominal.eval(DD::ZERO);

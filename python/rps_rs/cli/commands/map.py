@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 from ..progress import with_progress
+from .metric_args import add_metric, choice
 
 
 def register(sub) -> None:
@@ -63,6 +64,7 @@ def register(sub) -> None:
         help="perturbation case of the perturbed world lines: nominal, earth, "
         "moon, sun, moon+sun, j2, all (default all; nominal gives the XT->TX round-trip error)",
     )
+    add_metric(p)
     p.add_argument("--direction", default="paper", help="paper (XT nominal, TX perturbed) or receiver (the reverse)")
     p.add_argument("--cutoff-km", type=float, default=50.0, help="grey pixels above this Delta_d, km (default 50)")
     p.add_argument(
@@ -107,6 +109,7 @@ def _run_in_view(args) -> int:
         visibility_on=args.visibility,
         satellites=args.satellites,
         pdf=args.pdf,
+        **choice(args).kwargs(),
     )
     positional = (
         args.nside,
@@ -155,7 +158,8 @@ def run(args) -> int:
     from ...worldlines.orbits import DEFAULT_RTOL
 
     satellites = maps.parse_satellites(args.satellites)
-    solvers = RealSolvers(rtol=DEFAULT_RTOL if args.rtol is None else args.rtol, prograde=args.prograde)
+    rtol = DEFAULT_RTOL if args.rtol is None else args.rtol
+    solvers = RealSolvers(rtol=rtol, prograde=args.prograde, metric=choice(args))
     solvers = solvers.covering(args.t_hours, maps.validate_case(args.case))  # the span follows the request
     solvers.validate_t_hours(args.t_hours, args.case)  # before any work
     kwargs = dict(

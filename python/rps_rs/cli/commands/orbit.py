@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+from .metric_args import add_metric, choice
+
 
 def register(sub) -> None:
     p = sub.add_parser(
@@ -20,20 +22,7 @@ def register(sub) -> None:
     p.add_argument("--satellite", type=int, default=1, help="satellite number (galileo 1..27, gps 1..24); default 1")
     p.add_argument("--constellation", choices=["galileo", "gps"], default="galileo")
     p.add_argument("--case", default="all", help="earth|moon|sun|moon+sun|j2|all (default all)")
-    p.add_argument(
-        "--metric",
-        default="paper",
-        metavar="paper|gcrs",
-        help="paper: the paper's g = eta + phi delta (default); gcrs: the GCRS metric of IAU 2000 B1.3 "
-        "(Earth monopole + J2, exact tidal Moon/Sun, Earth spin), geocentric coordinates",
-    )
-    p.add_argument(
-        "--zonal",
-        type=int,
-        default=2,
-        metavar="N",
-        help="with --metric gcrs: add the EGM2008 zonal harmonics J3..JN (N in 2..6; default 2: none) to the Earth",
-    )
+    add_metric(p)
     p.add_argument("--radius-km", type=float, default=None, help="replace the orbit radius (km)")
     p.add_argument("--periods", type=float, default=2.0, help="nominal proper-time periods (default 2)")
     p.add_argument("--epoch", default=None, help="ISO UTC epoch (default the preset's 2018-12-13T17:00:00)")
@@ -53,6 +42,7 @@ def run(args) -> int:
     if args.plot is not None and not args.plot.lower().endswith((".png", ".pdf")):
         raise ValueError(f"--plot {args.plot!r}: valid file names end in .png or .pdf")
     radius_m = None if args.radius_km is None else args.radius_km * 1000.0
+    metric = choice(args)
     res = integrate_orbits(
         [args.satellite],
         case=args.case,
@@ -62,8 +52,7 @@ def run(args) -> int:
         rtol=rtol,
         radius_m=radius_m,
         spk=args.spk,
-        metric=args.metric,
-        zonal=args.zonal,
+        **metric.kwargs(),
     )
     note = CONSTRAINT_NOTE if args.metric == "paper" else GCRS_CONSTRAINT_NOTE
     out = res.summary(0)
@@ -79,6 +68,8 @@ def run(args) -> int:
             "constraint_note": note,
         }
     )
+    if metric.bodies:
+        out["bodies"] = list(metric.bodies)
     if "moon" in res.core.body_names:
         # propagated geocentric Moon against the kernel over the span (after the timing)
         out["moon_vs_ephemeris_max_m"] = res.moon_vs_de421(n=49)["max_diff_m"]

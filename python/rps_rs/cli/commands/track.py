@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+from .metric_args import add_metric, choice
+
 
 def register(sub) -> None:
     p = sub.add_parser(
@@ -37,6 +39,7 @@ def register(sub) -> None:
     p.add_argument(
         "--case", default="all", help="perturbation case: nominal, earth, moon, sun, moon+sun, j2, all (default all)"
     )
+    add_metric(p)
     p.add_argument("--mask-deg", type=float, default=10.0, help="elevation mask, degrees in [0, 90) (default 10)")
     p.add_argument("--direction", default="paper", help="paper (XT nominal, TX perturbed) or receiver (the reverse)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -63,6 +66,7 @@ def run(args) -> int:
         mask_deg=args.mask_deg,
         direction=args.direction,
         satellites=args.satellites,
+        **choice(args).kwargs(),
     )
     run_ = with_progress(
         "positioning epochs", None, lambda on: receiver_track(**call, on_progress=on), quiet=args.no_progress
