@@ -176,6 +176,15 @@ def initial_state_mp(case: str, nominal: dict, de421: dict) -> tuple[list, dict]
     return state, {"u0": u0, "phi0": phi0}
 
 
+def state_variables(bodies):
+    """Variable names in state order, the heyoka variables by name, and the GM parameters."""
+    names = ["t", "x", "y", "z", "u0", "ux", "uy", "uz"]
+    for b in bodies:
+        names += [f"{b}_{c}" for c in ("x", "y", "z", "vx", "vy", "vz")]
+    v = dict(zip(names, hy.make_vars(*names)))
+    return names, v, {"earth": hy.par[0], "moon": hy.par[1], "sun": hy.par[2]}
+
+
 def build_system(case: str):
     """heyoka expressions of the joint system of a case.
 
@@ -187,11 +196,7 @@ def build_system(case: str):
     """
     on = CASES[case]
     bodies = case_bodies(case)
-    names = ["t", "x", "y", "z", "u0", "ux", "uy", "uz"]
-    for b in bodies:
-        names += [f"{b}_{c}" for c in ("x", "y", "z", "vx", "vy", "vz")]
-    v = dict(zip(names, hy.make_vars(*names)))
-    gm = {"earth": hy.par[0], "moon": hy.par[1], "sun": hy.par[2]}
+    names, v, gm = state_variables(bodies)
     j2_coef = hy.par[3]
     sat = [v["x"], v["y"], v["z"]]
     u0 = v["u0"]
@@ -217,6 +222,20 @@ def build_system(case: str):
     sys += [(sat[k], us[k]) for k in range(3)]
     sys.append((u0, phi_u * u0 / (1.0 - phi)))
     sys += [(us[k], (0.5 * grad[k] * (u0 * u0 + uu) - us[k] * phi_u) / (1.0 + phi)) for k in range(3)]
+    sys += body_equations(bodies, bpos, bvel, gm, u0)
+    du_geo = [us[k] - bvel["earth"][k] * u0 for k in range(3)]
+    aux = {
+        "phi": phi,
+        "constraint": -(1.0 - phi) * u0 * u0 + (1.0 + phi) * uu + 1.0,
+        "half_dr2": hy.sum([d_e[k] * du_geo[k] for k in range(3)]),
+        "r2": r_e2,
+    }
+    return sys, names, aux
+
+
+def body_equations(bodies, bpos, bvel, gm, u0) -> list:
+    """Newtonian bodies in proper time: dx_P/dtau = v_P u0, dv_P/dtau = -sum GM_Q (x_P - x_Q)/|x_P - x_Q|^3 u0."""
+    sys = []
     for p in bodies:
         acc = [0.0, 0.0, 0.0]
         for q in bodies:
@@ -227,14 +246,7 @@ def build_system(case: str):
             acc = [acc[k] - gm[q] * dpq[k] / r3 for k in range(3)]
         sys += [(bpos[p][k], bvel[p][k] * u0) for k in range(3)]
         sys += [(bvel[p][k], acc[k] * u0 if not isinstance(acc[k], float) else hy.expression(0.0)) for k in range(3)]
-    du_geo = [us[k] - bvel["earth"][k] * u0 for k in range(3)]
-    aux = {
-        "phi": phi,
-        "constraint": -(1.0 - phi) * u0 * u0 + (1.0 + phi) * uu + 1.0,
-        "half_dr2": hy.sum([d_e[k] * du_geo[k] for k in range(3)]),
-        "r2": r_e2,
-    }
-    return sys, names, aux
+    return sys
 
 
 def pars_mp(case: str) -> list:
@@ -256,3 +268,141 @@ def to_real128(values) -> np.ndarray:
 def to_mp(x) -> mp.mpf:
     """heyoka real128 (or float) -> mpmath, exactly (repr round-trips)."""
     return mp.mpf(repr(x)) if not isinstance(x, float) else mp.mpf(x)
+
+
+# ---------------------------------------------------------------------------
+# The GCRS metric of IAU 2000 Resolution B1.3 (Soffel et al. 2003), issue 12.
+#
+# Built from the metric itself: g_00 = -1 + 2W - 2W^2, g_0i = -4 W_i,
+# g_ij = (1 + 2W) delta_ij with W = W_E + W_T in geocentric coordinates,
+#   W_E = GM_E / r - J2 GM_E R_E^2 P2(z/r) / r^3,
+#   W_T = sum_B GM_B [1/|x - d_B| - 1/|d_B| - x.d_B / |d_B|^3],  d_B = x_B - x_E,
+#   W_i = (G S / 2) (e_z x x)_i / r^3,  S = C omega (the Earth's spin along z).
+# The tidal bracket is written as it reads (real128 keeps ~26 digits of it at
+# the Sun's distance, enough at the 1e-12 m level) and every derivative of
+# the metric is taken by heyoka's diff, the time derivative through the
+# bodies' coordinate velocities; the geodesic is the Euler-Lagrange form of
+# L = g(u,u)/2. The bodies move as in the paper's joint system.
+# ---------------------------------------------------------------------------
+
+#: Newtonian G (CODATA 2018), the Earth's polar moment of inertia (Yoder 1995)
+#: and rotation rate (IERS 2010): only the spin S = C omega in metres uses them.
+G_SI = mp.mpf("6.67430e-11")
+C_EARTH_KG_M2 = mp.mpf("8.0365e37")
+OMEGA_EARTH_RAD_S = mp.mpf("7.292115e-5")
+
+
+def spin_m2() -> mp.mpf:
+    """G S / c^3 of the Earth in m^2 (S = C omega)."""
+    return G_SI * C_EARTH_KG_M2 * OMEGA_EARTH_RAD_S / C_M_PER_S**3
+
+
+def gcrs_potentials(case: str, sat, bodies_pos: dict, gm: dict, j2_coef, half_spin, sqrt):
+    """(W, [W_x, W_y, W_z]) of the GCRS metric at geocentric sat, for mpmath or heyoka operands.
+
+    bodies_pos[name] = position in the bodies' frame (the Earth included); gm[name] = GM (m);
+    j2_coef = J2 GM_E R_E^2 (m^3); half_spin = G S / (2 c^3) (m^2).
+    """
+    on = CASES[case]
+    r2 = sat[0] * sat[0] + sat[1] * sat[1] + sat[2] * sat[2]
+    r = sqrt(r2)
+    w = gm["earth"] / r
+    if "j2" in on:
+        w = w - j2_coef * (3 * sat[2] * sat[2] / r2 - 1) / (2 * r2 * r)
+    xe = bodies_pos["earth"]
+    for b in ("moon", "sun"):
+        if b not in on:
+            continue
+        d = [bodies_pos[b][k] - xe[k] for k in range(3)]
+        dd2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+        dn = sqrt(dd2)
+        rho = sqrt((sat[0] - d[0]) ** 2 + (sat[1] - d[1]) ** 2 + (sat[2] - d[2]) ** 2)
+        xd = sat[0] * d[0] + sat[1] * d[1] + sat[2] * d[2]
+        w = w + gm[b] * (1 / rho - 1 / dn - xd / (dd2 * dn))
+    k = half_spin / (r2 * r)
+    return w, [-k * sat[1], k * sat[0], 0 * sat[0]]
+
+
+def gcrs_metric(w, wi) -> list:
+    """The 4x4 metric from W and W_i."""
+    g = [[None] * 4 for _ in range(4)]
+    g[0][0] = -1 + 2 * w - 2 * w * w
+    for i in range(3):
+        g[0][1 + i] = g[1 + i][0] = -4 * wi[i]
+        for j in range(3):
+            g[1 + i][1 + j] = (1 + 2 * w) if i == j else 0 * w
+    return g
+
+
+def gcrs_initial_state_mp(case: str, nominal: dict, de421: dict) -> tuple[list, dict]:
+    """Initial state (mpmath) of `build_gcrs_system`: geocentric satellite, u0 from g(u,u) = -1."""
+    bodies_pos = {"earth": [mp.mpf(0)] * 3}
+    bodies_vel = {"earth": [mp.mpf(0)] * 3}
+    for b in ("moon", "sun"):
+        bodies_pos[b], bodies_vel[b] = de421[b]
+    gm = {b: gm_m(b) for b in ("earth", "moon", "sun")}
+    x = nominal["position_m"]
+    u = nominal["u_spatial"]
+    w, wi = gcrs_potentials(case, x, bodies_pos, gm, J2 * gm["earth"] * R_EARTH_M**2, spin_m2() / 2, mp.sqrt)
+    g = gcrs_metric(w, wi)
+    a = g[0][0]
+    bu = sum(g[0][1 + k] * u[k] for k in range(3))
+    cc = g[1][1] * sum(v * v for v in u) + 1
+    u0 = (bu + mp.sqrt(bu * bu - a * cc)) / -a
+    state = [mp.mpf(0), *x, u0, *u]
+    for b in case_bodies(case):
+        state += list(bodies_pos[b]) + list(bodies_vel[b])
+    return state, {"u0": u0, "phi0": 2 * w}
+
+
+def build_gcrs_system(case: str):
+    """heyoka expressions of the satellite's GCRS geodesic with the moving bodies, in proper time.
+
+    The same variables and parameters as `build_system` (par[4] = G S / (2 c^3)), but the satellite
+    state is geocentric. Returns (sys, names, aux) with aux: W, constraint g(u,u)+1, x.u, R^2.
+    """
+    bodies = case_bodies(case)
+    names, v, gm = state_variables(bodies)
+    sat = [v["x"], v["y"], v["z"]]
+    uvec = [v["u0"], v["ux"], v["uy"], v["uz"]]
+    bpos = {b: [v[f"{b}_x"], v[f"{b}_y"], v[f"{b}_z"]] for b in bodies}
+    bvel = {b: [v[f"{b}_vx"], v[f"{b}_vy"], v[f"{b}_vz"]] for b in bodies}
+    w, wi = gcrs_potentials(case, sat, bpos, gm, hy.par[3], hy.par[4], hy.sqrt)
+    g = gcrs_metric(w, wi)
+
+    def d_time(f):
+        # d/dT at fixed x: through the bodies' positions, dx_P/dT = v_P
+        return hy.sum([hy.diff(f, bpos[p][k]) * bvel[p][k] for p in bodies for k in range(3)])
+
+    def d(lam, f):
+        return d_time(f) if lam == 0 else hy.diff(f, sat[lam - 1])
+
+    dg = [[[d(lam, g[a][b]) for b in range(4)] for a in range(4)] for lam in range(4)]
+    force = []
+    for mu in range(4):
+        half = 0.5 * hy.sum([dg[mu][a][b] * uvec[a] * uvec[b] for a in range(4) for b in range(4)])
+        trans = hy.sum([dg[a][mu][b] * uvec[a] * uvec[b] for a in range(4) for b in range(4)])
+        force.append(half - trans)
+    # g = [[A, b^T], [b, c I]]: a^0 = (F_0 - b.F/c) / (A - b.b/c), a^i = (F_i - b_i a^0) / c
+    a_, b_, c_ = g[0][0], [g[0][1], g[0][2], g[0][3]], g[1][1]
+    bf = hy.sum([b_[k] * force[1 + k] for k in range(3)])
+    bb = hy.sum([b_[k] * b_[k] for k in range(3)])
+    acc0 = (force[0] - bf / c_) / (a_ - bb / c_)
+    acc = [acc0] + [(force[1 + k] - b_[k] * acc0) / c_ for k in range(3)]
+    sys = [(v["t"], uvec[0])]
+    sys += [(sat[k], uvec[1 + k]) for k in range(3)]
+    sys += [(uvec[m], acc[m]) for m in range(4)]
+    sys += body_equations(bodies, bpos, bvel, gm, uvec[0])
+    norm = hy.sum([g[a][b] * uvec[a] * uvec[b] for a in range(4) for b in range(4)])
+    aux = {
+        "phi": 2.0 * w,
+        "constraint": norm + 1.0,
+        "half_dr2": hy.sum([sat[k] * uvec[1 + k] for k in range(3)]),
+        "r2": hy.sum([c * c for c in sat]),
+    }
+    return sys, names, aux
+
+
+def gcrs_pars_mp(case: str) -> list:
+    """Parameter values (mpmath) of `build_gcrs_system`: all five (heyoka takes unused ones)."""
+    return [gm_m("earth"), gm_m("moon"), gm_m("sun"), J2 * gm_m("earth") * R_EARTH_M**2, spin_m2() / 2]

@@ -8,6 +8,13 @@ shared with the Rust implementation; see scripts/heyoka_model.py.
 
 Usage (from the repository root):
     python scripts/heyoka_reference.py [--out tests/reference_data/heyoka_orbits.json]
+    python scripts/heyoka_reference.py --metric gcrs   # -> tests/reference_data/heyoka_gcrs_orbits.json
+
+With ``--metric gcrs`` the satellite follows the geodesic of the GCRS metric of
+IAU 2000 B1.3 (scripts/heyoka_model.py, ``build_gcrs_system``: the metric's
+derivatives by heyoka's diff, geocentric satellite, the bodies moving with
+it), for the Galileo radius and 5e4 km; the MPFR cross-check, the ephemeris
+sensitivity and the timings are the paper metric's only.
 
 Per orbit (Galileo satellite 1 and the 5e4, 1e5, 1.5e5 km radii) and case
 (earth, moon, sun, moon+sun, j2, all) it records the geocentric state at
@@ -36,6 +43,8 @@ import heyoka_model as model
 import heyoka_runs as runs
 import heyoka_timings as timings
 
+#: The orbits of the GCRS reference (issue 12).
+GCRS_ORBITS = ("galileo", "r50000km")
 ORBITS = {
     "galileo": model.GALILEO_RADIUS_M,
     "r50000km": mp.mpf("5e7"),
@@ -137,17 +146,55 @@ def sha256(path: str) -> str:
     return h.hexdigest()
 
 
+def write(out: dict, path: str, started: float) -> int:
+    """Write the reference file (with its total wall time); 0 for the exit status."""
+    out["provenance"]["total_wall_s"] = time.perf_counter() - started
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    with open(path, "w") as fh:
+        json.dump(out, fh, indent=1)
+        fh.write("\n")
+    print(f"wrote {path} in {out['provenance']['total_wall_s']:.1f} s")
+    return 0
+
+
+def common_provenance(args, argv) -> dict:
+    """Generator, command, date, versions, machine and tolerances of a reference file."""
+    import heyoka
+    import jplephem
+
+    return {
+        "generator": "scripts/heyoka_reference.py",
+        "command": "python " + " ".join(["scripts/heyoka_reference.py"] + (argv or sys.argv[1:])),
+        "generated_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "heyoka_version": heyoka.__version__,
+        "jplephem_version": jplephem.__version__,
+        "mpmath_version": mp.__version__,
+        "python_version": platform.python_version(),
+        "machine": f"{platform.machine()} {platform.system()} {os.cpu_count()} cpus",
+        "fp_type": "real128",
+        "precision_bits": 113,
+        "tolerance": float(mp.mpf(args.tol)),
+        "check_tolerance": float(mp.mpf(args.check_tol)),
+    }
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default=os.path.join("tests", "reference_data", "heyoka_orbits.json"))
+    ap.add_argument(
+        "--out", default=None, help="default tests/reference_data/heyoka_orbits.json (gcrs: heyoka_gcrs_orbits.json)"
+    )
+    ap.add_argument("--metric", choices=["paper", "gcrs"], default="paper", help="metric of the satellite geodesic")
     ap.add_argument("--tol", default="1e-32", help="heyoka real128 tolerance of the reference runs")
     ap.add_argument("--check-tol", default="1e-28", help="looser tolerance of the self-consistency runs")
     ap.add_argument("--mpfr-bits", type=int, default=160, help="MPFR precision of the cross-precision run")
     ap.add_argument("--no-timings", action="store_true", help="skip the timing comparison")
     args = ap.parse_args(argv)
+    if args.out is None:
+        name = "heyoka_orbits.json" if args.metric == "paper" else "heyoka_gcrs_orbits.json"
+        args.out = os.path.join("tests", "reference_data", name)
+    if args.metric == "gcrs":
+        return main_gcrs(args, argv)
 
-    import heyoka
-    import jplephem
     import numpy
     import scipy
 
@@ -199,20 +246,9 @@ def main(argv=None) -> int:
         "description": "Independent heyoka (Taylor, real128) reference for the paper preset's perturbed "
         "world lines; satellite 1 of Galileo and the same angles at other radii.",
         "provenance": {
-            "generator": "scripts/heyoka_reference.py",
-            "command": "python " + " ".join(["scripts/heyoka_reference.py"] + (argv or sys.argv[1:])),
-            "generated_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-            "heyoka_version": heyoka.__version__,
-            "jplephem_version": jplephem.__version__,
+            **common_provenance(args, argv),
             "numpy_version": numpy.__version__,
             "scipy_version": scipy.__version__,
-            "mpmath_version": mp.__version__,
-            "python_version": platform.python_version(),
-            "machine": f"{platform.machine()} {platform.system()} {os.cpu_count()} cpus",
-            "fp_type": "real128",
-            "precision_bits": 113,
-            "tolerance": float(mp.mpf(args.tol)),
-            "check_tolerance": float(mp.mpf(args.check_tol)),
             "formulation": "joint system in proper time: satellite eqs. (41)-(44) + Newtonian bodies "
             "dx_P/dtau = v_P u0, dv_P/dtau = -sum GM_Q (x_P-x_Q)/|x_P-x_Q|^3 u0",
             "de421_file": "skyfield_data/data/de421.bsp",
@@ -238,13 +274,49 @@ def main(argv=None) -> int:
     }
     if timing is not None:
         out["timings"] = timing
-    out["provenance"]["total_wall_s"] = time.perf_counter() - started
-    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
-    with open(args.out, "w") as fh:
-        json.dump(out, fh, indent=1)
-        fh.write("\n")
-    print(f"wrote {args.out} in {out['provenance']['total_wall_s']:.1f} s")
-    return 0
+    return write(out, args.out, started)
+
+
+def main_gcrs(args, argv) -> int:
+    """The GCRS metric's reference: six cases at the Galileo radius and at 5e4 km."""
+    started = time.perf_counter()
+    de421 = model.de421_geocentric_states()
+    quad = runs.FpType("real128")
+    orbits = {}
+    for key in GCRS_ORBITS:
+        nominal = model.nominal_start(ORBITS[key], model.GALILEO_THETA_DEG)
+        cases = {}
+        for case in model.CASES:
+            main_run = runs.run(case, nominal, de421, quad, tol=args.tol, metric="gcrs")
+            check_run = runs.run(case, nominal, de421, quad, tol=args.check_tol, metric="gcrs")
+            cases[case] = case_entry(nominal, main_run, check_run)
+            print(
+                f"gcrs {key:10s} {case:9s} R_max-R_min = {cases[case]['r_max_minus_r_min_m']:.9f} m  "
+                f"self-consistency {cases[case]['self_consistency']['position_diff_m']:.2e} m  "
+                f"max |g(u,u)+1| {cases[case]['max_abs_constraint']:.1e}",
+                flush=True,
+            )
+        orbits[key] = {"radius_m": float(ORBITS[key]), "theta_deg": 56.0, "psi_deg": 0.0, "a0_deg": 0.0,
+                       "satellite": 1, "cases": cases}  # fmt: skip
+    out = {
+        "description": "Independent heyoka (Taylor, real128) reference for the satellites' geodesics in the GCRS "
+        "metric of IAU 2000 B1.3 (issue 12); satellite 1 of Galileo and the same angles at 5e4 km.",
+        "provenance": {
+            **common_provenance(args, argv),
+            "formulation": "GCRS metric g00 = -1 + 2W - 2W^2, g0i = -4 W_i, gij = (1 + 2W) delta_ij, W = W_E + "
+            "the tidal bracket of the case's Moon/Sun as written, W_i the Earth's spin dipole; Euler-Lagrange "
+            "geodesic with every metric derivative by heyoka's diff (d/dT through the bodies' velocities), "
+            "geocentric satellite; Newtonian bodies in proper time as in the paper's joint system",
+            "de421_file": "skyfield_data/data/de421.bsp",
+            "de421_sha256": sha256(model.de421_path()),
+            "epoch_utc": model.EPOCH_UTC,
+            "tdb_jd_two_part": [model.TDB_JD_WHOLE, model.TDB_JD_FRACTION],
+            "extrema_method": "heyoka non-terminal event on x.u = 0 (geocentric), plus both end points",
+            "constraint_sampling": "step ends and 16 dense-output points per step",
+        },
+        "orbits": orbits,
+    }
+    return write(out, args.out, started)
 
 
 if __name__ == "__main__":

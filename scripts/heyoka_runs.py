@@ -94,13 +94,17 @@ class StepMonitor:
         return True
 
 
-def make_integrator(case: str, state_mp, fp: FpType, tol=None, events=True):
-    """heyoka integrator of the case's joint system in the given type.
+def make_integrator(case: str, state_mp, fp: FpType, tol=None, events=True, metric: str = "paper"):
+    """heyoka integrator of the case's joint system in the given type (``metric`` paper or gcrs).
 
     Returns (ta, aux_cf, pars, compile_wall_s).
     """
-    sys, _names, aux = model.build_system(case)
-    pars = fp.array(model.pars_mp(case))
+    if metric == "gcrs":
+        sys, _names, aux = model.build_gcrs_system(case)
+        pars = fp.array(model.gcrs_pars_mp(case))
+    else:
+        sys, _names, aux = model.build_system(case)
+        pars = fp.array(model.pars_mp(case))
     kwargs = dict(fp.kwargs)
     if fp.name != "float64":
         kwargs["compact_mode"] = True
@@ -116,10 +120,10 @@ def make_integrator(case: str, state_mp, fp: FpType, tol=None, events=True):
     return ta, aux_cf, pars, time.perf_counter() - t0
 
 
-def geocentric(state_mp: list) -> dict:
-    """Geocentric satellite quantities from a full state (mpmath list)."""
-    xe = state_mp[8:11]
-    ve = state_mp[11:14]
+def geocentric(state_mp: list, metric: str = "paper") -> dict:
+    """Geocentric satellite quantities from a full state (mpmath list; gcrs: already geocentric)."""
+    xe = state_mp[8:11] if metric == "paper" else [mp.mpf(0)] * 3
+    ve = state_mp[11:14] if metric == "paper" else [mp.mpf(0)] * 3
     u0 = state_mp[4]
     x_geo = [state_mp[1 + k] - xe[k] for k in range(3)]
     return {
@@ -132,7 +136,7 @@ def geocentric(state_mp: list) -> dict:
     }
 
 
-def run(case: str, nominal: dict, de421: dict, fp: FpType, tol=None, n_sub: int = 16) -> dict:
+def run(case: str, nominal: dict, de421: dict, fp: FpType, tol=None, n_sub: int = 16, metric: str = "paper") -> dict:
     """Integrate a case over [0, tau_end] and collect the reference quantities.
 
     Returns mpmath values: final geocentric state, R extrema (from heyoka's
@@ -140,8 +144,9 @@ def run(case: str, nominal: dict, de421: dict, fp: FpType, tol=None, n_sub: int 
     |g(u,u)+1| over the step ends and n_sub dense points per step, steps,
     wall time of the propagation.
     """
-    state0, info = model.initial_state_mp(case, nominal, de421)
-    ta, aux_cf, pars, compile_s = make_integrator(case, state0, fp, tol, events=True)
+    initial = model.gcrs_initial_state_mp if metric == "gcrs" else model.initial_state_mp
+    state0, info = initial(case, nominal, de421)
+    ta, aux_cf, pars, compile_s = make_integrator(case, state0, fp, tol, events=True, metric=metric)
     monitor = StepMonitor(aux_cf, pars, n_sub)
     monitor._sample(ta.time, ta.state)
     tau_end = fp.scalar(nominal["tau_end_m"])
@@ -151,14 +156,14 @@ def run(case: str, nominal: dict, de421: dict, fp: FpType, tol=None, n_sub: int 
     if str(res[0]) != "taylor_outcome.time_limit":
         raise RuntimeError(f"heyoka stopped early in case {case}: {res[0]}")
     final = [fp.to_mp(x) for x in ta.state]
-    extrema = [(mp.mpf(0), geocentric(state0)["r_m"], 0)]
+    extrema = [(mp.mpf(0), geocentric(state0, metric)["r_m"], 0)]
     for tau, d_sgn, st in ta.nt_events[0].callback.hits:
         tau_mp = fp.to_mp(tau)
         if abs(tau_mp) <= nominal["tau_end_m"] * mp.mpf("1e-20"):
             continue  # dR^2/dtau = 0 holds at the circular start: already listed
-        g = geocentric([fp.to_mp(x) for x in st])
+        g = geocentric([fp.to_mp(x) for x in st], metric)
         extrema.append((tau_mp, g["r_m"], d_sgn))
-    end = geocentric(final)
+    end = geocentric(final, metric)
     extrema.append((fp.to_mp(ta.time), end["r_m"], 0))
     i_max = max(range(len(extrema)), key=lambda i: extrema[i][1])
     i_min = min(range(len(extrema)), key=lambda i: extrema[i][1])
