@@ -233,6 +233,17 @@ impl BodiesSolution {
         }
     }
 
+    /// Velocities dx/dt (v/c) of every body in float64 at coordinate time t,
+    /// from the positions table's derivative (zero without bodies); None
+    /// outside the span.
+    pub fn velocities_f64(&self, t: DD) -> Option<[f64; 3 * MAX_BODIES]> {
+        let mut out = [0.0; 3 * MAX_BODIES];
+        match &self.table {
+            Some(tab) => tab.velocities_f64(t, &mut out[..3 * self.n_bodies()]).then_some(out),
+            None => (t >= DD::ZERO && t <= self.t_end).then_some(out),
+        }
+    }
+
     /// The Earth's position alone (x, y, z) at coordinate time t, from the
     /// positions table: the same bits as the first 3 of `positions`, a third
     /// of the work with Moon and Sun; None outside the span.
@@ -354,6 +365,20 @@ mod tests {
                 }
             }
         }
+        // oracle: the engine's dense-output velocities; the table's derivative in float64, budget
+        // 1e-12 of |v| (float64 Horner on the refit ~1e-15; the refit's derivative ~1e-19 m / h)
+        for i in 0..=41 {
+            let t = DD::from_f64(3e13 * i as f64 / 41.0);
+            let (full, v) = (b.state(t).unwrap(), b.velocities_f64(t).unwrap());
+            for body in 0..3 {
+                let scale = (0..3).map(|k| full[6 * body + 3 + k].hi.abs()).fold(1e-12, f64::max);
+                for k in 0..3 {
+                    let d = (v[3 * body + k] - full[6 * body + 3 + k].hi).abs();
+                    assert!(d < 1e-12 * scale, "t {} body {body} v{k}: {d:e} of {scale:e}", t.hi);
+                }
+            }
+        }
+        assert!(b.velocities_f64(DD::from_f64(3.1e13)).is_none());
         assert!(b.positions(DD::from_f64(3.1e13)).is_none());
         assert!(b.earth_position(DD::from_f64(3.1e13)).is_none());
     }

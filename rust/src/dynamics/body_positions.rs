@@ -127,6 +127,27 @@ impl PositionTable {
         poly_eval(&d[..k], &d[m..], m, theta, DEG, &mut out[..k]);
         true
     }
+
+    /// The 3n velocity components dx/dt at t in float64, the derivative of
+    /// the same polynomials (1/h) sum_k k d_k theta^(k-1) from the leading
+    /// parts of their coefficients (~1e-15 relative); false outside the span.
+    /// For terms whose own size is far below the double-double level (the
+    /// GCRS metric's d_T W, ~1e-8 of its neighbours).
+    pub fn velocities_f64(&self, t: DD, out: &mut [f64]) -> bool {
+        let Some(i) = self.step_of(t) else { return false };
+        let h = (self.times[i + 1] - self.times[i]).to_f64();
+        let theta = ((t - self.times[i]).to_f64()) / h;
+        let m = 3 * self.n;
+        let d = &self.data[i * (DEG + 1) * m + m..(i + 1) * (DEG + 1) * m];
+        for (c, o) in out.iter_mut().enumerate().take(m) {
+            let mut acc = 0.0;
+            for k in (0..DEG).rev() {
+                acc = acc * theta + (k as f64 + 1.0) * d[k * m + c].hi;
+            }
+            *o = acc / h;
+        }
+        true
+    }
 }
 
 #[cfg(test)]

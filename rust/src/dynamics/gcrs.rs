@@ -38,9 +38,11 @@
 //! rho^2)/(rho^3 D^3).
 
 use crate::constants::{earth_spin_m2, egm2008_j, EGM2008_A_M, MAX_ZONAL};
-use crate::dd::DD;
+use crate::dd::fma_path::fma_dispatch;
+use crate::dd::{div_dd_alg17, DD};
 use crate::dynamics::bodies::{BodiesSolution, MAX_BODIES};
 use crate::dynamics::geodesic::{Case, Potential};
+use crate::rk::lincomb::{dot, mul};
 use crate::rk::OdeSystem;
 use std::ops::Range;
 
@@ -49,30 +51,42 @@ use std::ops::Range;
 ///
 /// grad_d f = X c3 + d (3 p / D^5 - c3) keeps a cancellation of its leading
 /// terms (~|X|/D of its size: one digit for the Moon, four for the Sun);
-/// it only enters through d_T W_T, ~1e-8 of the other terms of F_0.
-pub fn tidal(x: &[DD; 3], d: &[DD; 3]) -> (DD, [DD; 3], [DD; 3]) {
-    let p = x[0] * d[0] + x[1] * d[1] + x[2] * d[2];
-    let x2 = x[0] * x[0] + x[1] * x[1] + x[2] * x[2];
-    let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+/// it only enters through d_T W_T, ~1e-8 of the other terms of F_0, so it
+/// is formed in float64 (~1e-12 relative after the Sun's cancellation, 1e-20
+/// of F_0).
+pub fn tidal(x: &[DD; 3], d: &[DD; 3]) -> (DD, [DD; 3], [f64; 3]) {
+    fma_dispatch!(tidal_impl(x: &[DD; 3] = x, d: &[DD; 3] = d) -> (DD, [DD; 3], [f64; 3]))
+}
+
+/// `tidal` with its products in the Dot2 form (one FMA each when `FMA`).
+#[inline(always)]
+fn tidal_impl<const FMA: bool>(x: &[DD; 3], d: &[DD; 3]) -> (DD, [DD; 3], [f64; 3]) {
+    let m = |a: DD, b: DD| mul::<FMA>(a, b);
+    let dot3 = |a: &[DD; 3], b: &[DD; 3]| dot::<FMA>(&[(a[0], b[0]), (a[1], b[1]), (a[2], b[2])]);
+    let p = dot3(x, d);
+    let x2 = dot3(x, x);
+    let d2 = dot3(d, d);
     let dd = d2.sqrt();
     let a = [x[0] - d[0], x[1] - d[1], x[2] - d[2]];
-    let rho2 = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
+    let rho2 = dot3(&a, &a);
     let rho = rho2.sqrt();
     let s = dd + rho;
     // e = D - rho without cancellation
-    let e = (p.mul_pow2(2.0) - x2) / s;
-    let d3 = d2 * dd;
-    let num = p * dd * e + (p * p).mul_pow2(2.0) - x2 * (d2 + p);
-    let f = num / (rho * d3 * s);
-    let rho3 = rho2 * rho;
-    let c3 = e * (d2 + dd * rho + rho2) / (rho3 * d3);
-    let inv_rho3 = DD::ONE / rho3;
-    let k = p * 3.0 / (d3 * d2) - c3;
+    let inv_s = div_dd_alg17(DD::ONE, s);
+    let e = m(p.mul_pow2(2.0) - x2, inv_s);
+    let d3 = m(d2, dd);
+    let inv_rho_d3 = div_dd_alg17(DD::ONE, m(rho, d3));
+    let num = dot::<FMA>(&[(m(p, dd), e), (p.mul_pow2(2.0), p), (-x2, d2 + p)]);
+    let f = m(m(num, inv_rho_d3), inv_s);
+    let inv_rho2 = div_dd_alg17(DD::ONE, rho2);
+    let c3 = m(m(e, dot::<FMA>(&[(d2, DD::ONE), (dd, rho), (rho2, DD::ONE)])), m(inv_rho_d3, inv_rho2));
+    let inv_rho3 = m(m(inv_rho2, inv_rho2), rho);
+    let k = 3.0 * p.hi / (d3.hi * d2.hi) - c3.hi;
     let mut grad = [DD::ZERO; 3];
-    let mut grad_d = [DD::ZERO; 3];
+    let mut grad_d = [0.0; 3];
     for i in 0..3 {
-        grad[i] = d[i] * c3 - x[i] * inv_rho3;
-        grad_d[i] = x[i] * c3 + d[i] * k;
+        grad[i] = dot::<FMA>(&[(d[i], c3), (-x[i], inv_rho3)]);
+        grad_d[i] = x[i].hi * c3.hi + d[i].hi * k;
     }
     (f, grad, grad_d)
 }
@@ -160,24 +174,34 @@ impl<'a> GcrsGeodesic<'a> {
 
     /// The field at (T, X); None when T lies outside the bodies' span.
     pub fn field(&self, t: DD, x: &[DD]) -> Option<Field> {
+        fma_dispatch!(GcrsGeodesic::field_impl(me: &GcrsGeodesic<'_> = self, t: DD = t, x: &[DD] = x) -> Option<Field>)
+    }
+
+    /// `field` with the tidal brackets and their sums in the Dot2 form.
+    #[inline(always)]
+    fn field_impl<const FMA: bool>(&self, t: DD, x: &[DD]) -> Option<Field> {
         let xs = [x[0], x[1], x[2]];
         let n = self.bodies.n_bodies();
         let mut w = DD::ZERO;
         let mut grad_w = [DD::ZERO; 3];
         let mut dw_dt = DD::ZERO;
         if n > 1 {
-            let st = self.bodies.state(t).ok()?;
+            // positions from the bodies' positions table, velocities (for d_T W only) in float64
+            let pos = self.bodies.positions(t)?;
+            let vel = self.bodies.velocities_f64(t)?;
+            let mut rate = 0.0;
             for b in 1..n {
                 let gm = self.bodies.gm(b);
-                let d = [st[6 * b] - st[0], st[6 * b + 1] - st[1], st[6 * b + 2] - st[2]];
-                let v = [st[6 * b + 3] - st[3], st[6 * b + 4] - st[4], st[6 * b + 5] - st[5]];
-                let (f, g, gd) = tidal(&xs, &d);
-                w += gm * f;
+                let d = [pos[3 * b] - pos[0], pos[3 * b + 1] - pos[1], pos[3 * b + 2] - pos[2]];
+                let v = [vel[3 * b] - vel[0], vel[3 * b + 1] - vel[1], vel[3 * b + 2] - vel[2]];
+                let (f, g, gd) = tidal_impl::<FMA>(&xs, &d);
+                w += mul::<FMA>(gm, f);
                 for k in 0..3 {
-                    grad_w[k] += gm * g[k];
+                    grad_w[k] += mul::<FMA>(gm, g[k]);
                 }
-                dw_dt += gm * (gd[0] * v[0] + gd[1] * v[1] + gd[2] * v[2]);
+                rate += gm.hi * (gd[0] * v[0] + gd[1] * v[1] + gd[2] * v[2]);
             }
+            dw_dt = DD::from_f64(rate);
         } else if t < DD::ZERO || t > self.bodies.t_span().1 || !t.is_finite() {
             return None;
         }
@@ -195,18 +219,17 @@ impl<'a> GcrsGeodesic<'a> {
                 grad_w[k] = (g_e[k].mul_pow2(0.5) + g_z[k]) + grad_w[k];
             }
         }
-        let r2 = xs[0] * xs[0] + xs[1] * xs[1] + xs[2] * xs[2];
-        let inv_r2 = DD::ONE / r2;
-        let k_r3 = self.half_spin * inv_r2 / r2.sqrt();
-        let k_r5 = k_r3 * inv_r2 * 3.0;
-        let wi = [-(k_r3 * xs[1]), k_r3 * xs[0], DD::ZERO];
+        // the gravitomagnetic terms, ~1e-11 of the acceleration, in float64 (1e-27 of it)
+        let xf = [xs[0].hi, xs[1].hi, xs[2].hi];
+        let r2 = xf[0] * xf[0] + xf[1] * xf[1] + xf[2] * xf[2];
+        let k_r3 = self.half_spin.hi / (r2 * r2.sqrt());
+        let k_r5 = 3.0 * k_r3 / r2;
+        let wi = [DD::from_f64(-k_r3 * xf[1]), DD::from_f64(k_r3 * xf[0]), DD::ZERO];
         let mut dwi = [[DD::ZERO; 3]; 3];
         for j in 0..3 {
-            dwi[0][j] = k_r5 * xs[1] * xs[j];
-            dwi[1][j] = -(k_r5 * xs[0] * xs[j]);
+            dwi[0][j] = DD::from_f64(k_r5 * xf[1] * xf[j] - if j == 1 { k_r3 } else { 0.0 });
+            dwi[1][j] = DD::from_f64(-k_r5 * xf[0] * xf[j] + if j == 0 { k_r3 } else { 0.0 });
         }
-        dwi[0][1] -= k_r3;
-        dwi[1][0] += k_r3;
         Some(Field { w, grad_w, dw_dt, wi, dwi })
     }
 
@@ -244,35 +267,47 @@ impl<'a> GcrsGeodesic<'a> {
 
     /// The accelerations (du^0, du^1, du^2, du^3)/dtau at state y.
     pub fn acceleration(&self, y: &[DD]) -> Option<[DD; 4]> {
-        let f = self.field(y[0], &y[1..4])?;
+        fma_dispatch!(GcrsGeodesic::acceleration_impl(me: &GcrsGeodesic<'_> = self, y: &[DD] = y) -> Option<[DD; 4]>)
+    }
+
+    /// The products of the W terms in the Dot2 form (one FMA each when
+    /// `FMA`); the gravitomagnetic terms (g_0i, ~1e-17 of g_00, their share
+    /// of F ~1e-11) and the bordered solve's b terms in float64.
+    #[inline(always)]
+    fn acceleration_impl<const FMA: bool>(&self, y: &[DD]) -> Option<[DD; 4]> {
+        let f = self.field_impl::<FMA>(y[0], &y[1..4])?;
         let (u0, u) = (y[4], [y[5], y[6], y[7]]);
-        let uu = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
-        let u02 = u0 * u0;
+        let m = |a: DD, b: DD| mul::<FMA>(a, b);
+        let uu = dot::<FMA>(&[(u[0], u[0]), (u[1], u[1]), (u[2], u[2])]);
+        let u02 = m(u0, u0);
         let one_m2w = DD::ONE - f.w.mul_pow2(2.0);
-        // directional derivatives along u
-        let dw = u0 * f.dw_dt + f.grad_w[0] * u[0] + f.grad_w[1] * u[1] + f.grad_w[2] * u[2];
-        let mut dwi = [DD::ZERO; 3];
-        for (i, v) in dwi.iter_mut().enumerate() {
-            *v = f.dwi[i][0] * u[0] + f.dwi[i][1] * u[1] + f.dwi[i][2] * u[2];
-        }
+        // directional derivative of W along u
+        let dw = dot::<FMA>(&[(u0, f.dw_dt), (f.grad_w[0], u[0]), (f.grad_w[1], u[1]), (f.grad_w[2], u[2])]);
+        let kin = m(one_m2w, u02) + uu;
+        let (u0f, uf) = (u0.hi, [u[0].hi, u[1].hi, u[2].hi]);
+        let dwi = |i: usize, j: usize| f.dwi[i][j].hi;
+        // (u.d) W_i and sum_i (d_k W_i) u^i, float64
+        let dwi_u: [f64; 3] = std::array::from_fn(|i| dwi(i, 0) * uf[0] + dwi(i, 1) * uf[1] + dwi(i, 2) * uf[2]);
         // F_0 = (1/2) d_0 g_ab u^a u^b - u^a d_a g_0b u^b (d_0 W_i = 0)
-        let q0 = f.dw_dt * (one_m2w * u02 + uu);
-        let r0 = (one_m2w * dw * u0).mul_pow2(2.0) - (dwi[0] * u[0] + dwi[1] * u[1] + dwi[2] * u[2]).mul_pow2(4.0);
-        let f0 = q0 - r0;
+        let q0 = m(f.dw_dt, kin);
+        let lt0 = 4.0 * (dwi_u[0] * uf[0] + dwi_u[1] * uf[1] + dwi_u[2] * uf[2]);
+        let f0 = q0 - m(m(one_m2w, dw), u0).mul_pow2(2.0) + lt0;
         let mut fs = [DD::ZERO; 3];
         for k in 0..3 {
-            // sum_i (d_k W_i) u^i
-            let dk_wi_u = f.dwi[0][k] * u[0] + f.dwi[1][k] * u[1] + f.dwi[2][k] * u[2];
-            let qk = f.grad_w[k] * (one_m2w * u02 + uu) - (u0 * dk_wi_u).mul_pow2(4.0);
-            let rk = (dw * u[k]).mul_pow2(2.0) - (dwi[k] * u0).mul_pow2(4.0);
-            fs[k] = qk - rk;
+            let dk_wi_u = dwi(0, k) * uf[0] + dwi(1, k) * uf[1] + dwi(2, k) * uf[2];
+            let lt = 4.0 * u0f * (dwi_u[k] - dk_wi_u);
+            fs[k] = m(f.grad_w[k], kin) - m(dw, u[k]).mul_pow2(2.0) + lt;
         }
-        let (a, b, c) = blocks(&f);
-        let inv_c = DD::ONE / c;
-        let bf = b[0] * fs[0] + b[1] * fs[1] + b[2] * fs[2];
+        let two_w = f.w.mul_pow2(2.0);
+        let a = two_w - m(f.w, f.w).mul_pow2(2.0) - DD::ONE;
+        let c = DD::ONE + two_w;
+        let b = [-4.0 * f.wi[0].hi, -4.0 * f.wi[1].hi, -4.0 * f.wi[2].hi];
+        let inv_c = div_dd_alg17(DD::ONE, c);
+        let bf = b[0] * fs[0].hi + b[1] * fs[1].hi + b[2] * fs[2].hi;
         let bb = b[0] * b[0] + b[1] * b[1] + b[2] * b[2];
-        let a0 = (f0 - bf * inv_c) / (a - bb * inv_c);
-        Some([a0, (fs[0] - b[0] * a0) * inv_c, (fs[1] - b[1] * a0) * inv_c, (fs[2] - b[2] * a0) * inv_c])
+        let a0 = div_dd_alg17(f0 - bf * inv_c.hi, a - bb * inv_c.hi);
+        let a0f = a0.hi;
+        Some([a0, m(fs[0] - b[0] * a0f, inv_c), m(fs[1] - b[1] * a0f, inv_c), m(fs[2] - b[2] * a0f, inv_c)])
     }
 }
 
@@ -371,8 +406,8 @@ mod tests {
                 let (mut a, mut b) = (d, d);
                 a[k] += 1e3;
                 b[k] -= 1e3;
-                let fd = (tidal(&x, &a).0 - tidal(&x, &b).0) / 2e3;
-                assert!(((fd - gd[k]) / gd[k]).hi.abs() < 1e-9, "grad_d {k}");
+                let fd = ((tidal(&x, &a).0 - tidal(&x, &b).0) / 2e3).to_f64();
+                assert!(((fd - gd[k]) / gd[k]).abs() < 1e-9, "grad_d {k}");
             }
         }
     }
@@ -504,8 +539,11 @@ mod tests {
     }
 
     /// Oracle: g(u, u) is a first integral, so d/dtau g(u,u) = d_l g_ab u^l
-    /// u^a u^b + 2 g_ab a^a u^b = 0 to double-double rounding of its terms
-    /// (budget 1e-28 of the largest, the Earth's d_l g_00 u^l u0^2).
+    /// u^a u^b + 2 g_ab a^a u^b = 0 to the rounding of its terms: budget
+    /// 1e-26 of the largest, the Earth's d_l g_00 u^l u0^2 (measured 8.6e-28:
+    /// the gravitomagnetic terms, ~1e-11 of it, are carried in float64; the
+    /// tidal terms, 1e-7 of it, and d_T W, 1e-14, would break the budget by
+    /// orders of magnitude if misassembled).
     #[test]
     fn rhs_conserves_the_constraint_with_moving_bodies() {
         let b = moon_sun();
@@ -530,7 +568,7 @@ mod tests {
             }
         }
         let scale = (dg[1][0][0] * u[1] * u[0] * u[0]).hi.abs();
-        assert!((s1 + s2).hi.abs() < 1e-28 * scale, "{:e} vs {scale:e}", (s1 + s2).hi);
+        assert!((s1 + s2).hi.abs() < 1e-26 * scale, "{:e} vs {scale:e}", (s1 + s2).hi);
     }
 
     #[test]
