@@ -26,7 +26,7 @@ from ..positioning.emission import emission_coordinates
 from ..positioning.status import Status
 from ..positioning.u_error import u_errors
 from ..worldlines.ephemeris import PRESET_EPOCH_UTC, default_spk_path
-from ..worldlines.metric import PAPER, MetricChoice
+from ..worldlines.metric import PAPER, MetricChoice, metric_choice
 from ..worldlines.orbits import DEFAULT_RTOL, OrbitResult, integrate_orbits
 from ..worldlines.pair import WorldLinePair, worldline_pair
 from . import users
@@ -301,6 +301,27 @@ class RealSolvers:
         """
         s = self._radial_orbit(case, radius_m).summary(0)
         return {k: s[k] for k in ("r_max_m", "r_min_m", "r_max_minus_r_min_m", "tau_r_max_s", "tau_r_min_s")}
+
+    def orbit_summary(self, case: str, metric: str) -> dict:
+        """:meth:`~rps_rs.worldlines.orbits.OrbitResult.summary` of Galileo satellite 1 in ``metric`` (cached).
+
+        Parameters
+        ----------
+        case : str
+            Perturbation case.
+        metric : {"paper", "gcrs"}
+            The metric (nothing added to the case).
+
+        Returns
+        -------
+        dict
+        """
+        choice = metric_choice(metric)
+        orbit = _radial_orbit(
+            case, float(R_GALILEO_M), self.epoch, self.periods, float(self.rtol), self.spk, bool(self.prograde),
+            choice,
+        )  # fmt: skip
+        return orbit.summary(0)
 
     def _radial_orbit(self, case: str, radius_m: float) -> OrbitResult:
         return _radial_orbit(

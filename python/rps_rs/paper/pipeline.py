@@ -28,7 +28,7 @@ from ..constants import R_EARTH_M, R_GALILEO_M
 from ..io import outputs, provenance, stages
 from ..maps import pipeline as maps
 from ..maps import users
-from . import appendix_a, celestial, radial_figures, report
+from . import appendix_a, celestial, gcrs_section, radial_figures, report
 
 if TYPE_CHECKING:
     from ..maps.solvers import RealSolvers
@@ -169,6 +169,10 @@ class PaperSolvers:
     motion: str = ""
     ephemeris_path: str | None = None
     solver_tag: str | None = None
+    #: ``orbit_summary(case, metric) -> dict`` and GCRS world lines for the section
+    #: "The paper's model and the GCRS metric" (:mod:`rps_rs.paper.gcrs_section`); None: no section.
+    orbit_summary: Callable | None = None
+    build_gcrs_worldlines: Callable | None = None
 
     @classmethod
     def from_real(cls, solvers: RealSolvers) -> PaperSolvers:
@@ -183,7 +187,10 @@ class PaperSolvers:
         -------
         PaperSolvers
         """
+        import dataclasses
+
         from ..maps.solvers import MAP_STATUS_CODES
+        from ..worldlines.metric import metric_choice
 
         return cls(
             radial_distance=solvers.radial_distance,
@@ -196,6 +203,8 @@ class PaperSolvers:
             motion="prograde" if solvers.prograde else "retrograde",
             ephemeris_path=solvers.ephemeris_path(),
             solver_tag=solvers.tag(),
+            orbit_summary=solvers.orbit_summary,
+            build_gcrs_worldlines=dataclasses.replace(solvers, metric=metric_choice("gcrs")).build_worldlines,
         )
 
 
@@ -528,8 +537,22 @@ def run_paper(
             else:
                 reports.append(_RUNNERS[name](job, solvers, config, bars))
             bars.set(overall, i + 1)
+        section = None
+        if solvers.orbit_summary is not None and solvers.build_gcrs_worldlines is not None and solvers.compute:
+            # beside the stages (not in provenance.json's list, so the paper model's files keep their bytes)
+            section = gcrs_section.section_lines(
+                gcrs_section.run_gcrs_stage(
+                    job,
+                    config,
+                    solvers.orbit_summary,
+                    solvers.build_gcrs_worldlines,
+                    solvers.compute,
+                    _tag(solvers, solvers.orbit_summary, solvers.build_gcrs_worldlines) + " gcrs",
+                )
+            )
         outputs.write_text_atomic(
-            job.path / "report.md", report.paper_report(reports, config, solvers.description, solvers.motion)
+            job.path / "report.md",
+            report.paper_report(reports, config, solvers.description, solvers.motion, extra=section),
         )
         provenance.write_provenance(
             job.path / "provenance.json",

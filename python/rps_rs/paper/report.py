@@ -202,8 +202,12 @@ def _fig11(r, motion: str = "") -> list[str]:
     ]
 
 
-def paper_report(reports, config, description: str = "", motion: str = "") -> str:
-    """The Markdown report of a paper run from its :class:`~rps_rs.paper.pipeline.StageReport` list."""
+def paper_report(reports, config, description: str = "", motion: str = "", extra=None) -> str:
+    """The Markdown report of a paper run from its :class:`~rps_rs.paper.pipeline.StageReport` list.
+
+    ``extra``: Markdown lines of further sections appended after the paper's (e.g.
+    :func:`rps_rs.paper.gcrs_section.section_lines`), or None.
+    """
     lines = [
         f"# {PAPER}, reproduced with rps-rs",
         "",
@@ -256,4 +260,6 @@ def paper_report(reports, config, description: str = "", motion: str = "") -> st
                 )
         elif r.name == "fig11":
             lines += _fig11(r, motion)
+    if extra:
+        lines = [*lines, *extra]
     return "\n".join(lines).rstrip() + "\n"
