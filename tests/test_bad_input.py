@@ -21,6 +21,7 @@ from rps_rs.errors import EphemerisError, OutputError
 from rps_rs.maps import pipeline as maps
 from rps_rs.maps import users
 from rps_rs.positioning.emission import emission_coordinates, emission_geometry
+from rps_rs.positioning.light import light_model
 from rps_rs.positioning.location import locate, locate_events
 from rps_rs.positioning.status import Status
 from rps_rs.positioning.u_error import u_errors
@@ -390,6 +391,42 @@ API_ROWS = [
         OutputError,
         r"cannot create output directory .*a_file/sub: Not a directory",
     ),
+    (
+        "light-unknown-model",
+        lambda p: emission_coordinates(EVENT, lines(), light="newton"),
+        ValueError,
+        r"unknown light model 'newton'; valid: minkowski, shapiro",
+    ),
+    (
+        "light-unknown-shapiro-body",
+        lambda p: light_model("shapiro", "earth,moon"),
+        ValueError,
+        r"unknown shapiro body 'moon'; valid: earth, sun",
+    ),
+    (
+        "light-sun-time-not-finite",
+        lambda p: light_model("shapiro", "earth,sun", t_s=float("nan")),
+        ValueError,
+        r"shapiro body 'sun': t_s must be a finite time in s after the epoch, got nan",
+    ),
+    (
+        "light-sun-without-position",
+        lambda p: emission_coordinates(EVENT, lines(), light=light_model("shapiro", "earth,sun")),
+        ValueError,
+        r"shapiro body 'sun' needs the Sun's position",
+    ),
+    (
+        "map-unknown-quantity",
+        lambda p: maps.validate_quantity("v-error"),
+        ValueError,
+        r"unknown quantity 'v-error'; valid: u-error, s-error",
+    ),
+    (
+        "map-s-error-minkowski",
+        lambda p: maps.validate_quantity("s-error", "minkowski"),
+        ValueError,
+        r"quantity s-error .*: light must be shapiro, got minkowski",
+    ),
 ]
 
 
@@ -437,6 +474,56 @@ def _track(p, *extra):
 
 # (id, argv(tmp_path), stderr regex)
 CLI_ROWS = [
+    (
+        "map-unknown-light",
+        lambda p: [*MAP, "--satellites", "2,5,20,23", "--light", "newton", "--out", str(p / "o")],
+        r"unknown light model 'newton'; valid: minkowski, shapiro",
+    ),
+    (
+        "map-unknown-shapiro-body",
+        lambda p: [
+            *MAP,
+            "--satellites",
+            "2,5,20,23",
+            "--light",
+            "shapiro",
+            "--shapiro-bodies",
+            "earth,moon",
+            "--out",
+            str(p / "o"),
+        ],
+        r"unknown shapiro body 'moon'; valid: earth, sun",
+    ),
+    (
+        "map-shapiro-bodies-without-shapiro",
+        lambda p: [*MAP, "--satellites", "2,5,20,23", "--shapiro-bodies", "earth,sun", "--out", str(p / "o")],
+        r"--shapiro-bodies earth,sun needs --light shapiro",
+    ),
+    (
+        "map-unknown-quantity",
+        lambda p: [*MAP, "--satellites", "2,5,20,23", "--quantity", "v-error", "--out", str(p / "o")],
+        r"unknown quantity 'v-error'; valid: u-error, s-error",
+    ),
+    (
+        "map-s-error-minkowski",
+        lambda p: [
+            *MAP,
+            "--satellites",
+            "2,5,20,23",
+            "--quantity",
+            "s-error",
+            "--light",
+            "minkowski",
+            "--out",
+            str(p / "o"),
+        ],
+        r"light must be shapiro, got minkowski",
+    ),
+    (
+        "map-shapiro-in-view",
+        lambda p: [*MAP, "--satellites", "2,5,20,23", "--visibility", "--light", "shapiro", "--out", str(p / "o")],
+        r"--quantity s-error and --light shapiro are not available with --surface",
+    ),
     (
         "map-duplicate-satellites",
         lambda p: [*MAP, "--satellites", "2,5,20,20", "--out", str(p / "o")],

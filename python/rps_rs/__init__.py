@@ -27,10 +27,11 @@ from .maps.users import HealpixUsers, healpix_users
 from .positioning.all_in_view import AllInViewFix, DilutionOfPrecision, dilution_of_precision, locate_all_in_view
 from .positioning.emission import EmissionCoordinates, EmissionGeometry, emission_coordinates, emission_geometry
 from .positioning.in_view import InViewResult, position_in_view
+from .positioning.light import Light, light_model
 from .positioning.location import Location, locate, locate_events
 from .positioning.selection import Selection, select_best
 from .positioning.status import Status
-from .positioning.u_error import UErrors, u_errors
+from .positioning.u_error import UErrors, s_errors, u_errors
 from .receivers import (
     GeodeticSites,
     ReceiverEvents,
@@ -98,9 +99,13 @@ __all__ = [
     "AllInViewFix",
     "dilution_of_precision",
     "DilutionOfPrecision",
-    # U-errors
+    # U-errors and S-errors (Shapiro emission, Minkowski location)
     "u_errors",
+    "s_errors",
     "UErrors",
+    # light models (Minkowski, Shapiro)
+    "Light",
+    "light_model",
     # receivers on the rotating Earth and visibility
     "receiver_events",
     "ReceiverEvents",

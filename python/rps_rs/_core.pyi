@@ -35,6 +35,7 @@ __all__ = [
     "OrbitSet",
     "orbit_integrate",
     "gcrs_tidal",
+    "ShapiroLight",
     "xt_emission",
     "tx_locate",
     "tx_from_events",
@@ -137,6 +138,19 @@ def orbit_integrate(
 def gcrs_tidal(x_m: Sequence[float], d_m: Sequence[float]) -> tuple[float, float]: ...
 
 # positioning kernels, in place (rust/src/py/position.rs)
+@final
+class ShapiroLight:
+    def __new__(
+        cls,
+        bodies: Sequence[str],
+        sun_position_m: tuple[float, float, float] | Sequence[float] | None = None,
+        gm_earth_m3_s2: float | None = None,
+        gm_sun_m3_s2: float | None = None,
+    ) -> ShapiroLight: ...
+    @property
+    def bodies(self) -> list[str]: ...
+    def delay(self, emitters: _F64, receivers: _F64) -> _F64: ...
+
 def xt_emission(
     events: _F64,
     lines: WorldLines,
@@ -147,6 +161,7 @@ def xt_emission(
     threads: int | None = None,
     points: _F64 | None = None,
     only: NDArray[np.bool_] | None = None,
+    light: ShapiroLight | None = None,
 ) -> None: ...
 def tx_locate(
     tau: _F64,
@@ -156,6 +171,7 @@ def tx_locate(
     reference: _F64 | None = None,
     chunk: int = 64,
     threads: int | None = None,
+    light: ShapiroLight | None = None,
 ) -> None: ...
 def tx_from_events(
     g: _F64,
@@ -164,6 +180,7 @@ def tx_from_events(
     reference: _F64 | None = None,
     chunk: int = 64,
     threads: int | None = None,
+    light: ShapiroLight | None = None,
 ) -> None: ...
 def emission_geometry(
     events: _F64,
@@ -187,6 +204,8 @@ def u_errors(
     vt: _F64,
     chunk: int = 64,
     threads: int | None = None,
+    xt_light: ShapiroLight | None = None,
+    tx_light: ShapiroLight | None = None,
 ) -> None: ...
 def lsq_locate(
     tau: _F64,

@@ -10,7 +10,9 @@ pipeline does not depend on which solver fills the arrays):
     their span. Timed as ``worldlines_wall_s``.
 ``compute(events_dd, worldlines, direction) -> mapping``
     ``events_dd``: (N, 4, 2) user events (t, x, y, z) in metres as (hi, lo)
-    pairs. Returns arrays of length N in the same order: ``delta_d_m``,
+    pairs. For a map other than the default (U-error on Minkowski light) it
+    is called with the keywords ``quantity`` and ``light`` too. Returns
+    arrays of length N in the same order: ``delta_d_m``,
     ``delta_t_m``, ``jacobian``, ``tetra_volume`` (float64, NaN where there
     is no value) and ``status`` (integers, see :class:`StatusCodes`). Timed,
     summed over chunks, as ``wall_s``.
@@ -39,6 +41,7 @@ from ..constants import GALILEO_SATELLITES
 from ..errors import RpsError
 from ..io import outputs, stages
 from ..paper import style
+from ..positioning.light import Light, as_light
 from ..positioning.u_error import DIRECTIONS
 from ..worldlines.orbits import CASES as PERTURBATION_CASES
 from . import files, users
@@ -54,6 +57,8 @@ __all__ = [
     "validate_direction",
     "validate_cutoff_km",
     "validate_radius_km",
+    "validate_quantity",
+    "QUANTITIES",
     "summarise",
     "uerror_map",
     "write_map_files",
@@ -62,6 +67,8 @@ __all__ = [
 
 #: Perturbation cases of the paper preset; "nominal" gives the XT -> TX round-trip error.
 CASES = ("nominal", *PERTURBATION_CASES)
+#: Map quantities: the U-error (world lines) and the S-error (Shapiro emission, Minkowski location).
+QUANTITIES = ("u-error", "s-error")
 #: Stage name of a map in its directory's manifest.
 STAGE_NAME = "uerror-map"
 _FLOAT_ARRAYS = ("delta_d_m", "delta_t_m", "jacobian", "tetra_volume")
@@ -160,6 +167,29 @@ def validate_direction(direction) -> str:
     return direction
 
 
+def validate_quantity(quantity, light=None) -> tuple[str, Light]:
+    """The map quantity and its light; ValueError for an unknown quantity or light, or an S-error on Minkowski light.
+
+    The S-error's light defaults to ``"shapiro"`` (the Earth's delay); the U-error's to ``"minkowski"``.
+    """
+    if quantity not in QUANTITIES:
+        raise ValueError(f"unknown quantity {quantity!r}; valid: {', '.join(QUANTITIES)}")
+    lt = as_light("shapiro" if light is None and quantity == "s-error" else light)
+    if quantity == "s-error" and lt.is_minkowski:
+        raise ValueError(
+            "quantity s-error locates with Minkowski light the emission coordinates of Shapiro light: "
+            "light must be shapiro, got minkowski"
+        )
+    return quantity, lt
+
+
+def _light_extras(quantity: str, light: Light) -> dict:
+    """Summary and manifest keys of a non-default map (none for the U-error on Minkowski light)."""
+    if quantity == "u-error" and light.is_minkowski:
+        return {}
+    return {"quantity": quantity, **light.describe()}
+
+
 def validate_cutoff_km(cutoff_km) -> float | None:
     """None or a positive finite cut-off in km; ValueError otherwise."""
     if cutoff_km is None:
@@ -251,8 +281,10 @@ def uerror_map(
     on_chunk: Callable[[int, int], None] | None = None,
     pdf: bool = False,
     solver_tag: str | None = None,
+    quantity: str = "u-error",
+    light=None,
 ) -> MapRun:
-    """Compute and write one U-error map (see the module docstring for the callables and files).
+    """Compute and write one U-error (or S-error) map (see the module docstring for the callables and files).
 
     Parameters
     ----------
@@ -287,6 +319,14 @@ def uerror_map(
     solver_tag : str or None, optional
         Identifies the solver in the manifest (default: the callables' qualified names),
         so another solver never reuses a map.
+    quantity : {"u-error", "s-error"}, optional
+        The U-error (default), or the S-error: Delta_d of a receiver that locates itself with
+        Minkowski light (TX) from emission coordinates made with Shapiro light (XT), both on the
+        case's world lines. Files as for the U-error; the summary adds ``quantity``, ``light``
+        and ``shapiro_bodies``.
+    light : str or rps_rs.positioning.light.Light or None, optional
+        The light of the positioning: ``"minkowski"`` (default for the U-error) or
+        ``"shapiro"`` (default for the S-error), or a Light with its bodies.
 
     Returns
     -------
@@ -297,7 +337,7 @@ def uerror_map(
     ValueError
         Before any work: unknown or duplicate satellites or not exactly four, an Nside that is
         not a power of two, a radius that is not positive and finite, a non-finite time, an
-        unknown case or direction, a bad cut-off or chunk size.
+        unknown case, direction, quantity or light, a bad cut-off or chunk size.
     rps_rs.OutputError
         If ``out_dir`` cannot be created or written or lacks space (before any work).
     rps_rs.RpsError
@@ -312,6 +352,8 @@ def uerror_map(
     case = validate_case(case)
     direction = validate_direction(direction)
     cutoff = validate_cutoff_km(cutoff_km)
+    quantity, light_ = validate_quantity(quantity, light)
+    extras = _light_extras(quantity, light_)
     if chunk_size is not None and (isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1):
         raise ValueError(f"chunk_size must be a positive integer or None, got {chunk_size!r}")
     if not callable(compute) or not callable(build_worldlines):
@@ -329,6 +371,7 @@ def uerror_map(
         "pdf": bool(pdf),
         "codes": asdict(codes),
         "solver": solver_tag or _solver_tag(compute, build_worldlines),
+        **extras,
     }
     if job.is_complete(STAGE_NAME, params):
         return MapRun(job.path, json.loads((job.path / "summary.json").read_text()), True)
@@ -343,7 +386,10 @@ def uerror_map(
     for start in range(0, npix, step):
         stop = min(npix, start + step)
         t0 = time.perf_counter()
-        part = compute(crowd.events_dd[start:stop], worldlines, direction)
+        if extras:
+            part = compute(crowd.events_dd[start:stop], worldlines, direction, quantity=quantity, light=light_)
+        else:
+            part = compute(crowd.events_dd[start:stop], worldlines, direction)
         wall_s += time.perf_counter() - t0
         parts.append(_check_result(part, stop - start, codes))
         if on_chunk is not None:
@@ -363,8 +409,10 @@ def uerror_map(
         cutoff_km=cutoff,
         n_users=npix,
         status_codes=asdict(codes),
+        **extras,
     )
-    title = files.map_title("Δ_d (km)", t_hours=hours, radius_km=r_km, satellites=sats, case=case)
+    label = "S-error Δ_d (km)" if quantity == "s-error" else "Δ_d (km)"
+    title = files.map_title(label, t_hours=hours, radius_km=r_km, satellites=sats, case=case)
     job.run_stage(STAGE_NAME, params, lambda st: write_map_files(st, arrays, summary, title, cutoff, pdf))
     return MapRun(job.path, summary, False)
 

@@ -23,8 +23,9 @@ from .. import _core
 from ..constants import C_M_S, GM_EARTH_M3_S2, R_GALILEO_M
 from ..dd import to_float
 from ..positioning.emission import emission_coordinates
+from ..positioning.light import Light, event_time_s, light_model
 from ..positioning.status import Status
-from ..positioning.u_error import u_errors
+from ..positioning.u_error import s_errors, u_errors
 from ..worldlines.ephemeris import PRESET_EPOCH_UTC, default_spk_path
 from ..worldlines.orbits import DEFAULT_RTOL, OrbitResult, integrate_orbits
 from ..worldlines.pair import WorldLinePair, worldline_pair
@@ -192,8 +193,10 @@ class RealSolvers:
         return pair
 
     # -- positioning --------------------------------------------------------
-    def compute(self, events_dd, worldlines: WorldLinePair, direction: str) -> dict:
-        """U-errors, Jacobian and V_T of users.
+    def compute(
+        self, events_dd, worldlines: WorldLinePair, direction: str, *, quantity: str = "u-error", light=None
+    ) -> dict:
+        """U-errors (or S-errors), Jacobian and V_T of users.
 
         Parameters
         ----------
@@ -202,14 +205,24 @@ class RealSolvers:
         worldlines : rps_rs.worldlines.pair.WorldLinePair
             From :meth:`build_worldlines`.
         direction : {"paper", "receiver"}
-            Which set gives the emission coordinates.
+            Which set gives the emission coordinates (U-error only).
+        quantity : {"u-error", "s-error"}, optional
+            The S-error uses the perturbed world lines (the nominal ones for case nominal) for
+            both XT (Shapiro light) and TX (Minkowski light).
+        light : rps_rs.positioning.light.Light or None, optional
+            The light (None: Minkowski); with the Sun, its position is read at the first user's
+            time (all users of a map share it).
 
         Returns
         -------
         dict
             (N,) arrays ``delta_d_m``, ``delta_t_m`` (m), ``jacobian``, ``tetra_volume`` and ``status``.
         """
-        ue = u_errors(events_dd, worldlines.nominal, worldlines.perturbed, direction=direction)
+        lt = self._light_at(light, events_dd)
+        if quantity == "s-error":
+            ue = s_errors(events_dd, worldlines.perturbed, lt)
+        else:
+            ue = u_errors(events_dd, worldlines.nominal, worldlines.perturbed, direction=direction, light=lt)
         return {
             "delta_d_m": ue.delta_d_m,
             "delta_t_m": ue.delta_t_m,
@@ -217,6 +230,11 @@ class RealSolvers:
             "tetra_volume": ue.tetra_volume,
             "status": ue.status,
         }
+
+    def _light_at(self, light, events_dd) -> Light | None:
+        if light is None or light.is_minkowski or "sun" not in light.bodies or light.sun_position_m is not None:
+            return light
+        return light_model(light.model, light.bodies, t_s=event_time_s(events_dd), epoch=self.epoch, spk=self.spk)
 
     def emission_positions(self, event_dd, *, satellites, t_hours) -> np.ndarray:
         """Nominal emission positions of four satellites seen from one event.

@@ -15,6 +15,7 @@ import numpy as np
 from .. import _core
 from ..dd import to_float
 from .batches import BLOCK_USERS, blockwise, flat
+from .light import as_light
 from .validation import as_dd_rows, check_execution, check_lines
 
 __all__ = ["EmissionCoordinates", "EmissionGeometry", "emission_coordinates", "emission_geometry"]
@@ -59,6 +60,7 @@ def emission_coordinates(
     block: int = BLOCK_USERS,
     points: bool = False,
     only=None,
+    light=None,
 ) -> EmissionCoordinates:
     """XT: emission proper times of ``events`` on every world line of ``lines``.
 
@@ -84,6 +86,10 @@ def emission_coordinates(
         Solve only the marked (event, satellite) pairs; the others get status
         ``TOO_FEW_IN_VIEW`` (screened out as not in view), NaN and 0 evaluations. The
         solved pairs have the bits of a call without ``only``.
+    light : str or rps_rs.positioning.light.Light or None, optional
+        ``"minkowski"`` (None, the default: the bits of today) or ``"shapiro"`` (the Earth's
+        Shapiro delay), or a :class:`~rps_rs.positioning.light.Light` (with the Sun: from
+        :func:`~rps_rs.positioning.light.light_model`): the light cone XT solves on.
 
     Returns
     -------
@@ -93,12 +99,13 @@ def emission_coordinates(
     Raises
     ------
     ValueError
-        For a wrong shape, repeated satellites, bad chunk/threads/block.
+        For a wrong shape, repeated satellites, bad chunk/threads/block, an unknown light model.
     TypeError
         If ``lines`` is not a WorldLines.
     """
     check_lines("lines", lines)
     check_execution(chunk, threads)
+    core_light = as_light(light).core()
     ev = as_dd_rows("events", events, 4)
     n, k = ev.shape[0], len(lines)
     sel = None
@@ -121,6 +128,7 @@ def emission_coordinates(
             threads,
             out[3] if points else None,
             None if sel is None else sel[lo * k : hi * k],
+            core_light,
         ),
         block,
     )

@@ -15,6 +15,7 @@ import numpy as np
 from .. import _core
 from ..dd import to_float
 from .batches import BLOCK_USERS, FIX_LAYOUT, blockwise, flat
+from .light import as_light
 from .validation import as_dd_rows, check_execution, check_lines
 
 __all__ = ["Location", "locate", "locate_events"]
@@ -68,6 +69,7 @@ def locate(
     chunk: int = 64,
     threads: int | None = None,
     block: int = BLOCK_USERS,
+    light=None,
 ) -> Location:
     """TX: the events whose emission coordinates on ``lines`` are ``tau``.
 
@@ -89,6 +91,10 @@ def locate(
         (N, 4) or (N, 4, 2) events, metres. Only with ``choose="nearest"``.
     chunk, threads, block : optional
         Execution only, as in :func:`~rps_rs.positioning.emission.emission_coordinates`.
+    light : str or rps_rs.positioning.light.Light or None, optional
+        ``"minkowski"`` (default: the closed CFM10 roots) or Shapiro light: both CFM10 roots
+        corrected by Newton steps onto the Shapiro light cones (a failed correction is the
+        element's status: NO_CONVERGENCE, RANK_DEFICIENT or NOT_FINITE, NaN).
 
     Returns
     -------
@@ -99,24 +105,18 @@ def locate(
     ------
     ValueError
         For shapes, wrong choose/orientation/reference values, a line count other than 4,
-        repeated satellites.
+        repeated satellites, an unknown light model.
     TypeError
         If ``lines`` is not a WorldLines.
     """
     check_lines("lines", lines, exactly=4)
     check_execution(chunk, threads)
+    core_light = as_light(light).core()
     t = as_dd_rows("tau", tau, 4)
     n = t.shape[0]
     orient, ref = root_rule_arrays(n, choose, orientation, reference)
-    out = blockwise(
-        n,
-        FIX_LAYOUT,
-        lambda lo, hi, fix: _core.tx_locate(
-            flat(t[lo:hi]), lines, tuple(fix), block_rows(orient, lo, hi, 1), block_rows(ref, lo, hi, 4), chunk, threads
-        ),
-        block,
-    )
-    return location_from_core(n, *out)
+    rule = (orient, ref, chunk, threads, core_light)
+    return _tx_blocks(n, block, rule, _core.tx_locate, lambda lo, hi: (flat(t[lo:hi]), lines))
 
 
 def locate_events(
@@ -128,6 +128,7 @@ def locate_events(
     chunk: int = 64,
     threads: int | None = None,
     block: int = BLOCK_USERS,
+    light=None,
 ) -> Location:
     """TX from the four emission events themselves, without world lines.
 
@@ -140,6 +141,8 @@ def locate_events(
         As in :func:`locate`.
     chunk, threads, block : optional
         Execution only.
+    light : optional
+        As in :func:`locate`.
 
     Returns
     -------
@@ -148,9 +151,10 @@ def locate_events(
     Raises
     ------
     ValueError
-        For shapes and bad rule arguments.
+        For shapes, bad rule arguments, an unknown light model.
     """
     check_execution(chunk, threads)
+    core_light = as_light(light).core()
     g = np.asarray(emissions)
     if g.dtype.kind not in "fiu":
         raise ValueError(f"emissions: expected a float64 array, got dtype {g.dtype}")
@@ -161,20 +165,28 @@ def locate_events(
         raise ValueError(f"emissions: expected shape (N, 4, 4) or (N, 4, 4, 2), got {np.shape(emissions)}")
     n = g.shape[0]
     orient, ref = root_rule_arrays(n, choose, orientation, reference)
-    out = blockwise(
-        n,
-        FIX_LAYOUT,
-        lambda lo, hi, fix: _core.tx_from_events(
-            np.ascontiguousarray(g[lo:hi].reshape(-1, 2)),
+    rule = (orient, ref, chunk, threads, core_light)
+    return _tx_blocks(
+        n, block, rule, _core.tx_from_events, lambda lo, hi: (np.ascontiguousarray(g[lo:hi].reshape(-1, 2)),)
+    )
+
+
+def _tx_blocks(n: int, block: int, rule, kernel, inputs) -> Location:
+    """A TX kernel over user blocks: ``kernel(*inputs(lo, hi), fix, orientation, reference, chunk, threads, light)``."""
+    orient, ref, chunk, threads, light = rule
+
+    def call(lo, hi, fix):
+        kernel(
+            *inputs(lo, hi),
             tuple(fix),
             block_rows(orient, lo, hi, 1),
             block_rows(ref, lo, hi, 4),
             chunk,
             threads,
-        ),
-        block,
-    )
-    return location_from_core(n, *out)
+            light,
+        )
+
+    return location_from_core(n, *blockwise(n, FIX_LAYOUT, call, block))
 
 
 def block_rows(a, lo: int, hi: int, per_user: int):

@@ -15,10 +15,11 @@ import numpy as np
 
 from .. import _core
 from .batches import BLOCK_USERS, FIX_LAYOUT, blockwise, flat
+from .light import as_light
 from .location import Location, location_from_core
 from .validation import as_dd_rows, check_execution, check_lines
 
-__all__ = ["UErrors", "u_errors", "DIRECTIONS"]
+__all__ = ["UErrors", "u_errors", "s_errors", "DIRECTIONS"]
 
 #: Which world lines give the emission coordinates: "paper" (XT nominal, TX perturbed) or "receiver" (the reverse).
 DIRECTIONS = ("paper", "receiver")
@@ -67,6 +68,7 @@ def u_errors(
     chunk: int = 64,
     threads: int | None = None,
     block: int = BLOCK_USERS,
+    light=None,
 ) -> UErrors:
     """U-errors at ``events`` between two sets of four world lines.
 
@@ -81,6 +83,9 @@ def u_errors(
     chunk, threads, block : optional
         Execution only, as in :func:`~rps_rs.positioning.emission.emission_coordinates`;
         results do not depend on them.
+    light : str or rps_rs.positioning.light.Light or None, optional
+        The light of both XT and TX (default ``"minkowski"``; see
+        :func:`~rps_rs.positioning.location.locate`).
 
     Returns
     -------
@@ -89,7 +94,7 @@ def u_errors(
     Raises
     ------
     ValueError
-        For shapes, a line count other than 4, repeated satellites, an unknown direction.
+        For shapes, a line count other than 4, repeated satellites, an unknown direction or light.
     TypeError
         If a line set is not a WorldLines.
     """
@@ -98,15 +103,60 @@ def u_errors(
     check_lines("nominal", nominal, exactly=4)
     check_lines("perturbed", perturbed, exactly=4)
     check_execution(chunk, threads)
+    core_light = as_light(light).core()
+    xt, tx = (nominal, perturbed) if direction == "paper" else (perturbed, nominal)
+    return _u_errors(events, xt, tx, core_light, core_light, chunk, threads, block)
+
+
+def s_errors(
+    events, lines, light="shapiro", *, chunk: int = 64, threads: int | None = None, block: int = BLOCK_USERS
+) -> UErrors:
+    """S-errors: emission coordinates made with Shapiro light, located with Minkowski light.
+
+    XT on the Shapiro light cones and TX by the closed Minkowski formula, both on the same four
+    world lines: the position error of a receiver that knows the satellites exactly but ignores
+    the Shapiro delay.
+
+    Parameters
+    ----------
+    events : array_like
+        (N, 4) or (N, 4, 2) true events (t, x, y, z), metres.
+    lines : rps_rs.WorldLines
+        Four distinct satellites.
+    light : str or rps_rs.positioning.light.Light, optional
+        The (Shapiro) light of the emission coordinates (default ``"shapiro"``: the Earth's delay).
+    chunk, threads, block : optional
+        Execution only.
+
+    Returns
+    -------
+    UErrors
+        ``delta_d_m`` is the S-error.
+
+    Raises
+    ------
+    ValueError
+        For shapes, a line count other than 4, repeated satellites, a light model other than Shapiro.
+    TypeError
+        If ``lines`` is not a WorldLines.
+    """
+    check_lines("lines", lines, exactly=4)
+    check_execution(chunk, threads)
+    lt = as_light(light)
+    if lt.is_minkowski:
+        raise ValueError("light: the S-error needs Shapiro light for the emission coordinates, got 'minkowski'")
+    return _u_errors(events, lines, lines, lt.core(), None, chunk, threads, block)
+
+
+def _u_errors(events, xt, tx, xt_light, tx_light, chunk, threads, block) -> UErrors:
     ev = as_dd_rows("events", events, 4)
     n = ev.shape[0]
-    xt, tx = (nominal, perturbed) if direction == "paper" else (perturbed, nominal)
     f64 = (1, (), np.float64)
     layout = ((4, (2,), np.float64), *FIX_LAYOUT, f64, f64, f64, f64)
 
     def call(lo, hi, out):
         tau, *fix, dd, dt, jac, vt = out
-        _core.u_errors(flat(ev[lo:hi]), xt, tx, tau, tuple(fix), dd, dt, jac, vt, chunk, threads)
+        _core.u_errors(flat(ev[lo:hi]), xt, tx, tau, tuple(fix), dd, dt, jac, vt, chunk, threads, xt_light, tx_light)
 
     tau, *fix, dd, dt, jac, vt = blockwise(n, layout, call, block)
     return UErrors(tau.reshape(n, 4, 2), location_from_core(n, *fix), dd, dt, jac, vt)

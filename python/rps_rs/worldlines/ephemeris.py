@@ -220,10 +220,17 @@ class Ephemeris:
 
     def moon_geocentric_after(self, epoch, t_s) -> np.ndarray:
         """DE421 geocentric Moon position (N, 3), metres, at t_s seconds (TDB) after a UTC epoch."""
+        return self._geocentric_after(0, epoch, t_s)
+
+    def sun_geocentric_after(self, epoch, t_s) -> np.ndarray:
+        """DE421 geocentric Sun position (N, 3), metres, at t_s seconds (TDB) after a UTC epoch."""
+        return self._geocentric_after(2, epoch, t_s)
+
+    def _geocentric_after(self, which: int, epoch, t_s) -> np.ndarray:
         jd1, jd2 = utc_to_tdb_jd(epoch)
         t_s = np.atleast_1d(np.asarray(t_s, dtype=np.float64))
-        mp, _, _, _ = self.states_at_tdb(jd1, jd2 + t_s / _DAY_S, what="sample time")
-        return np.asarray(mp).reshape(3, -1).T
+        pos = self.states_at_tdb(jd1, jd2 + t_s / _DAY_S, what="sample time")[which]
+        return np.asarray(pos).reshape(3, -1).T
 
 
 def _jd_to_iso(jd: float) -> str:
@@ -243,9 +250,14 @@ def geocentric_states(epoch=PRESET_EPOCH_UTC, spk=None) -> BodyStates:
     Kernels are opened once per path and cached. Raises ValueError for an
     epoch outside the kernel span and EphemerisError for a missing/corrupt file.
     """
+    return cached_ephemeris(spk).geocentric(epoch)
+
+
+def cached_ephemeris(spk=None) -> Ephemeris:
+    """The :class:`Ephemeris` of ``spk`` (None: DE421), opened once per path."""
     key = os.fspath(spk) if spk is not None else None
     eph = _CACHE.get(key)
     if eph is None:
         eph = Ephemeris(spk)
         _CACHE[key] = eph
-    return eph.geocentric(epoch)
+    return eph

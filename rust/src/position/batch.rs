@@ -4,9 +4,10 @@
 //! thread count and chunk size. Failed elements carry NaN and a status code.
 
 use super::jacobian::geometry;
+use super::shapiro::{locate_shapiro, ShapiroLight};
 use super::status::Status;
 use super::tx::{choose, locate, Location, RootRule};
-use super::xt::{emission_time, Emission};
+use super::xt::{emission_time, emission_time_on, Emission};
 use crate::dd::DD;
 use crate::spacetime::sub;
 use crate::spacetime::Vec4;
@@ -52,9 +53,15 @@ pub fn emission_positions(lines: &Lines, tau: &[DD; 4]) -> Result<[Vec4; 4], Sta
 }
 
 pub fn fix_from(emissions: Result<[Vec4; 4], Status>, rule: &RootRule) -> Fix {
-    let location = match emissions {
-        Ok(em) => locate(&em),
-        Err(s) => {
+    fix_on(emissions, rule, None)
+}
+
+/// `fix_from` on Minkowski light (None) or Shapiro light.
+pub fn fix_on(emissions: Result<[Vec4; 4], Status>, rule: &RootRule, light: Option<&ShapiroLight>) -> Fix {
+    let location = match (emissions, light) {
+        (Ok(em), None) => locate(&em),
+        (Ok(em), Some(l)) => locate_shapiro(&em, l),
+        (Err(s), _) => {
             let mut l = locate(&[[DD::NAN; 4]; 4]);
             l.base = s;
             l
@@ -82,7 +89,24 @@ pub struct UError {
 /// tau^A from XT on `xt_lines` at the true event, then TX on `tx_lines`
 /// choosing the admissible root nearest the true event.
 pub fn u_error(event: &Vec4, xt_lines: &Lines, tx_lines: &Lines) -> UError {
-    let ems: [Emission; 4] = std::array::from_fn(|a| emission_time(xt_lines[a], event));
+    u_error_on(event, xt_lines, tx_lines, Lights::default())
+}
+
+/// The light of XT and of TX (None: Minkowski).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Lights<'a> {
+    pub xt: Option<&'a ShapiroLight>,
+    pub tx: Option<&'a ShapiroLight>,
+}
+
+/// `u_error` with XT and TX each on Minkowski or Shapiro light. XT Shapiro
+/// and TX Minkowski on the same lines is the S-error (the error of a
+/// receiver that ignores the delay).
+pub fn u_error_on(event: &Vec4, xt_lines: &Lines, tx_lines: &Lines, light: Lights) -> UError {
+    let ems: [Emission; 4] = std::array::from_fn(|a| match light.xt {
+        None => emission_time(xt_lines[a], event),
+        Some(l) => emission_time_on(xt_lines[a], event, l),
+    });
     let tau = [ems[0].tau, ems[1].tau, ems[2].tau, ems[3].tau];
     let rule = RootRule::Nearest(*event);
     if let Some(bad) = ems.iter().find(|e| e.status != Status::Ok) {
@@ -100,7 +124,7 @@ pub fn u_error(event: &Vec4, xt_lines: &Lines, tx_lines: &Lines) -> UError {
     }
     // J from the last XT iterate carried to tau (see Emission::last)
     let geo = geometry(event, &[ems[0].last(), ems[1].last(), ems[2].last(), ems[3].last()]);
-    let fix = fix_from(emission_positions(tx_lines, &tau), &rule);
+    let fix = fix_on(emission_positions(tx_lines, &tau), &rule, light.tx);
     let d = sub(&fix.event, event);
     let delta_d = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
     UError { tau, fix, delta_d, delta_t: d[0], jacobian_xt: geo.jacobian, vt_xt: geo.vt, status: fix.status }

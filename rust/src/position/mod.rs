@@ -2,7 +2,7 @@
 //! coordinates of events (XT), events from emission coordinates (TX), the
 //! Jacobian and tetrahedron volume, U-errors, batch kernels over users, the
 //! all-in-view least-squares location, float64 dilution of precision and
-//! the best-4-tuple selection.
+//! the best-4-tuple selection; XT and TX on Shapiro light (`shapiro`).
 
 pub mod batch;
 pub mod dop;
@@ -10,6 +10,7 @@ pub mod fill;
 pub mod jacobian;
 pub mod least_squares;
 pub mod select;
+pub mod shapiro;
 pub mod status;
 pub mod tx;
 pub mod xt;

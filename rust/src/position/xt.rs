@@ -69,11 +69,27 @@ impl Emission {
     }
 }
 
+/// The light cone XT solves on: f = t - t_A - (time of flight) at the
+/// world line's event X, U, in double-double, and df/dtau in float64.
+pub trait Cone: Sync {
+    fn residual(&self, event: &Vec4, x: &Vec4, u: &Vec4) -> (DD, f64);
+}
+
+/// Minkowski light (the paper's): time of flight |x - x_A|.
+pub struct Minkowski;
+
+impl Cone for Minkowski {
+    #[inline]
+    fn residual(&self, event: &Vec4, x: &Vec4, u: &Vec4) -> (DD, f64) {
+        residual(event, x, u)
+    }
+}
+
 /// f in double-double and f' in float64 at the world line's event X, U.
 /// f' only scales the Newton step: its relative error ~1e-16 times a final
 /// step of ~ulp(t) stays 16 times below `STEP_TOL` (|tau| + |t|).
 #[inline]
-fn residual(event: &Vec4, x: &Vec4, u: &Vec4) -> (DD, f64) {
+pub(super) fn residual(event: &Vec4, x: &Vec4, u: &Vec4) -> (DD, f64) {
     let l = sub(event, x);
     let r = norm3(&l);
     let f = l[0] - r;
@@ -121,6 +137,13 @@ fn opening(line: &dyn WorldLine, event: &Vec4, span: (f64, f64)) -> (f64, f64, u
 
 /// Proper time at which `line` emits the photon received at `event`.
 pub fn emission_time(line: &dyn WorldLine, event: &Vec4) -> Emission {
+    emission_time_on(line, event, &Minkowski)
+}
+
+/// `emission_time` on the light cone `cone`. The float64 opening stays
+/// Minkowski (it ends ~1 m from the root; a delay of centimetres is left to
+/// the double-double phase).
+pub fn emission_time_on<C: Cone>(line: &dyn WorldLine, event: &Vec4, cone: &C) -> Emission {
     if !event.iter().all(|c| c.is_finite()) {
         return Emission::fail(Status::NotFinite, 0);
     }
@@ -150,7 +173,7 @@ pub fn emission_time(line: &dyn WorldLine, event: &Vec4) -> Emission {
         // a converged root one tolerance beyond an end of the span is that end
         let done =
             |t: DD| Emission { tau: t.max(s0).min(s1), status: Status::Ok, evals: evals.min(255) as u8, at: tau, x, u };
-        let (f, df) = residual(event, &x, &u);
+        let (f, df) = cone.residual(event, &x, &u);
         if !f.is_finite() || !df.is_finite() {
             return Emission::fail(Status::NotFinite, evals);
         }

@@ -5,6 +5,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 mod dd;
+mod light;
 mod orbit;
 mod position;
 mod visibility;
@@ -30,6 +31,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     worldlines::register(m)?;
     orbit::register(m)?;
     position::register(m)?;
+    light::register(m)?;
     visibility::register(m)?;
     Ok(())
 }

@@ -4,9 +4,10 @@
 //! written into output arrays that Python preallocates (C-contiguous views
 //! of the whole result), so no per-user result is collected on the way.
 
+use super::light::{rust_light, ShapiroLight};
 use super::worldlines::{read_dd_column, WorldLines};
 use crate::dd::DD;
-use crate::position::batch::{emission_events, emission_positions, fix_from, u_error, with_threads, Fix};
+use crate::position::batch::{emission_events, emission_positions, fix_on, u_error_on, with_threads, Fix, Lights};
 use crate::position::dop::{dop_from, Dop};
 use crate::position::fill::{par_fill, Cols, Rows, Widths};
 use crate::position::jacobian::geometry;
@@ -14,7 +15,7 @@ use crate::position::least_squares::locate_lsq_from;
 use crate::position::select::{select, Rule, MAX_VISIBLE};
 use crate::position::status::Status;
 use crate::position::tx::RootRule;
-use crate::position::xt::{emission_time, Emission};
+use crate::position::xt::{emission_time, emission_time_on, Emission};
 use crate::spacetime::Vec4;
 use crate::worldline::WorldLine;
 use numpy::{PyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray};
@@ -139,9 +140,9 @@ fn slice_mut<'a, T: numpy::Element, D: numpy::ndarray::Dimension>(
 /// NaN where the solve failed. `only` (N*k,) bool: solve just the marked
 /// pairs; the others are not solved (status TOO_FEW_IN_VIEW: screened out
 /// as not in view, NaN, 0 evaluations). The solved ones have the bits of
-/// a call without `only`.
+/// a call without `only`. `light`: Shapiro light (None: Minkowski).
 #[pyfunction]
-#[pyo3(signature = (events, lines, tau, status, evals, chunk=64, threads=None, points=None, only=None))]
+#[pyo3(signature = (events, lines, tau, status, evals, chunk=64, threads=None, points=None, only=None, light=None))]
 #[allow(clippy::too_many_arguments)] // one parameter per argument of the Python signature (pinned API)
 fn xt_emission(
     py: Python<'_>,
@@ -154,7 +155,9 @@ fn xt_emission(
     threads: Option<usize>,
     points: Option<Out2<'_>>,
     only: Option<PyReadonlyArray1<'_, bool>>,
+    light: Option<Bound<'_, ShapiroLight>>,
 ) -> PyResult<()> {
+    let light = rust_light(light.as_ref());
     let ev: Vec<Vec4> = quads("events", &read_dd_column("events", &events)?)?;
     let only = user_mask(only.as_ref(), ev.len(), lines.lines.len()).map_err(|_| {
         PyValueError::new_err(format!("only: expected {} C-contiguous bool flags", ev.len() * lines.lines.len()))
@@ -189,7 +192,10 @@ fn xt_emission(
         &widths,
         |i| match only {
             Some(o) if !o[i] => Emission::skipped(Status::TooFewInView),
-            _ => emission_time(lr[i % k], &ev[i / k]),
+            _ => match &light {
+                None => emission_time(lr[i % k], &ev[i / k]),
+                Some(l) => emission_time_on(lr[i % k], &ev[i / k], l),
+            },
         },
         |e, r, j| {
             r.dd(0, j, [e.tau]);
@@ -277,9 +283,10 @@ fn rules(
 
 /// TX: events from four proper times each. tau (N*4, 2); orientation (N,)
 /// int8 in {-1, 0, 1} or reference events (N*4, 2) select the root; the
-/// result is written into `out` (see `FixOut`).
+/// result is written into `out` (see `FixOut`). `light`: Shapiro light,
+/// the CFM10 roots corrected by Newton (None: Minkowski, the closed roots).
 #[pyfunction]
-#[pyo3(signature = (tau, lines, out, orientation=None, reference=None, chunk=64, threads=None))]
+#[pyo3(signature = (tau, lines, out, orientation=None, reference=None, chunk=64, threads=None, light=None))]
 #[allow(clippy::too_many_arguments)] // one parameter per argument of the Python signature (pinned API)
 fn tx_locate(
     py: Python<'_>,
@@ -290,31 +297,37 @@ fn tx_locate(
     reference: Option<PyReadonlyArray2<'_, f64>>,
     chunk: usize,
     threads: Option<usize>,
+    light: Option<Bound<'_, ShapiroLight>>,
 ) -> PyResult<()> {
+    let light = rust_light(light.as_ref());
     let taus: Vec<[DD; 4]> = quads("tau", &read_dd_column("tau", &tau)?)?;
     let n = taus.len();
     let ls = four_lines("lines", lines)?;
     let rule = rules(n, orientation, reference)?;
-    let mut out = fix_rw(&out)?;
+    let lr = refs(&ls);
+    fill_fixes(py, threads, n, chunk, &out, |i| fix_on(emission_positions(&lr, &taus[i]), &rule(i), light.as_ref()))
+}
+
+/// One TX `Fix` per element, written into `out` (see `FixOut`).
+fn fill_fixes(
+    py: Python<'_>,
+    threads: Option<usize>,
+    n: usize,
+    chunk: usize,
+    out: &FixOut<'_>,
+    compute: impl Fn(usize) -> Fix + Sync + Send,
+) -> PyResult<()> {
+    let mut out = fix_rw(out)?;
     let cols = fix_cols(&mut out, vec![])?;
     let widths = fix_widths(vec![]);
-    let lr = refs(&ls);
-    fill(
-        py,
-        threads,
-        n,
-        chunk,
-        cols,
-        &widths,
-        |i| fix_from(emission_positions(&lr, &taus[i]), &rule(i)),
-        |f, r, j| put_fix(f, r, j, 0),
-    )
+    fill(py, threads, n, chunk, cols, &widths, compute, |f, r, j| put_fix(f, r, j, 0))
 }
 
 /// TX from the four emission events themselves: g (N*16, 2) as (N, 4, 4, 2)
-/// rows (t, x, y, z) per satellite; rules and `out` as in `tx_locate`.
+/// rows (t, x, y, z) per satellite; rules, `out` and `light` as in `tx_locate`.
 #[pyfunction]
-#[pyo3(signature = (g, out, orientation=None, reference=None, chunk=64, threads=None))]
+#[pyo3(signature = (g, out, orientation=None, reference=None, chunk=64, threads=None, light=None))]
+#[allow(clippy::too_many_arguments)] // one parameter per argument of the Python signature
 fn tx_from_events(
     py: Python<'_>,
     g: PyReadonlyArray2<'_, f64>,
@@ -323,16 +336,15 @@ fn tx_from_events(
     reference: Option<PyReadonlyArray2<'_, f64>>,
     chunk: usize,
     threads: Option<usize>,
+    light: Option<Bound<'_, ShapiroLight>>,
 ) -> PyResult<()> {
+    let light = rust_light(light.as_ref());
     let flat = read_dd_column("g", &g)?;
     let ev: Vec<Vec4> = quads("g", &flat)?;
     let groups: Vec<[Vec4; 4]> = quads("g", &ev)?;
     let n = groups.len();
     let rule = rules(n, orientation, reference)?;
-    let mut out = fix_rw(&out)?;
-    let cols = fix_cols(&mut out, vec![])?;
-    let widths = fix_widths(vec![]);
-    fill(py, threads, n, chunk, cols, &widths, |i| fix_from(Ok(groups[i]), &rule(i)), |f, r, j| put_fix(f, r, j, 0))
+    fill_fixes(py, threads, n, chunk, &out, |i| fix_on(Ok(groups[i]), &rule(i), light.as_ref()))
 }
 
 /// J = det(d tau^A / d x^alpha) and V_T at events (N*4, 2) with their four
@@ -384,8 +396,10 @@ fn emission_geometry(
 /// U-errors: XT on `xt_lines`, TX on `tx_lines`, nearest root to the true
 /// event. Written into tau (N*4, 2), `out` (the TX columns, status the
 /// U-error status) and delta_d_m, delta_t_m, jacobian_xt, vt_xt (N,) f64.
+/// `xt_light`, `tx_light`: the light of XT and of TX (None: Minkowski);
+/// Shapiro XT with Minkowski TX on the same lines is the S-error.
 #[pyfunction]
-#[pyo3(signature = (events, xt_lines, tx_lines, tau, out, delta_d, delta_t, jacobian, vt, chunk=64, threads=None))]
+#[pyo3(signature = (events, xt_lines, tx_lines, tau, out, delta_d, delta_t, jacobian, vt, chunk=64, threads=None, xt_light=None, tx_light=None))]
 #[allow(clippy::too_many_arguments)] // one parameter per argument of the Python signature (pinned API)
 fn u_errors(
     py: Python<'_>,
@@ -400,7 +414,10 @@ fn u_errors(
     vt: Out1<'_, f64>,
     chunk: usize,
     threads: Option<usize>,
+    xt_light: Option<Bound<'_, ShapiroLight>>,
+    tx_light: Option<Bound<'_, ShapiroLight>>,
 ) -> PyResult<()> {
+    let (xt_light, tx_light) = (rust_light(xt_light.as_ref()), rust_light(tx_light.as_ref()));
     let ev: Vec<Vec4> = quads("events", &read_dd_column("events", &events)?)?;
     let (mut tau, mut out) = (rw("tau", &tau)?, fix_rw(&out)?);
     let (mut delta_d, mut delta_t) = (rw("delta_d", &delta_d)?, rw("delta_t", &delta_t)?);
@@ -424,7 +441,7 @@ fn u_errors(
         chunk,
         cols,
         &widths,
-        |i| u_error(&ev[i], &xr, &tr),
+        |i| u_error_on(&ev[i], &xr, &tr, Lights { xt: xt_light.as_ref(), tx: tx_light.as_ref() }),
         |u, r, j| {
             r.dd(0, j, u.tau);
             r.f64(1, j, u.delta_d.hi);

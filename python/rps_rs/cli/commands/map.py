@@ -76,6 +76,26 @@ def register(sub) -> None:
         action="store_true",
         help="prograde constellation (a = a0 + Omega gamma tau) instead of the preset's literal retrograde formulas",
     )
+    p.add_argument(
+        "--quantity",
+        default="u-error",
+        help="u-error (default: XT and TX on the two sets of world lines) or s-error (Delta_d of a receiver that "
+        "locates itself with Minkowski light from emission coordinates made with Shapiro light, both on the "
+        "case's world lines; the same files, summary.json adds quantity, light and shapiro_bodies)",
+    )
+    p.add_argument(
+        "--light",
+        default=None,
+        help="light of XT and TX: minkowski (flat light cones, the default for the U-error) or shapiro (the light "
+        "cones of the GCRS metric to first order: the Shapiro delay of --shapiro-bodies; the default for the "
+        "S-error, which requires it)",
+    )
+    p.add_argument(
+        "--shapiro-bodies",
+        default="earth",
+        help="with --light shapiro: earth (default, 2 GM_E ln((r_A + r + rho) / (r_A + r - rho))) or earth,sun "
+        "(+ the Sun's tidal delay, the Sun from DE421 at the users' time)",
+    )
     p.add_argument("--pdf", action="store_true", help="also write map.pdf")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print summary.json to stdout when done")
@@ -87,8 +107,28 @@ def _in_view(args) -> bool:
     return bool(args.surface or args.constellations or args.select or args.visibility)
 
 
+def _light(args):
+    """(quantity, Light) from the flags, validated before any work."""
+    from ...maps.pipeline import validate_quantity
+    from ...positioning.light import Light, parse_shapiro_bodies
+
+    bodies = parse_shapiro_bodies(args.shapiro_bodies)
+    light = None if args.light is None else Light(args.light, bodies)
+    if args.shapiro_bodies != "earth" and (light is None or light.is_minkowski) and args.quantity != "s-error":
+        raise ValueError(f"--shapiro-bodies {args.shapiro_bodies} needs --light shapiro")
+    quantity, light = validate_quantity(args.quantity, light)
+    return quantity, Light(light.model, bodies)
+
+
 def _run_in_view(args) -> int:
     from ...maps.in_view import in_view_map
+
+    quantity, light = _light(args)
+    if quantity != "u-error" or not light.is_minkowski:
+        raise ValueError(
+            "--quantity s-error and --light shapiro are not available with --surface, --select, "
+            "--constellations or --visibility yet; use a sphere map with --satellites"
+        )
 
     select = args.select or "fixed"
     if args.surface is None and args.radius_km is None:
@@ -155,6 +195,7 @@ def run(args) -> int:
     from ...worldlines.orbits import DEFAULT_RTOL
 
     satellites = maps.parse_satellites(args.satellites)
+    quantity, light = _light(args)
     solvers = RealSolvers(rtol=DEFAULT_RTOL if args.rtol is None else args.rtol, prograde=args.prograde)
     solvers = solvers.covering(args.t_hours, maps.validate_case(args.case))  # the span follows the request
     solvers.validate_t_hours(args.t_hours, args.case)  # before any work
@@ -164,6 +205,8 @@ def run(args) -> int:
         pdf=args.pdf,
         chunk_size=1024,
         solver_tag=solvers.tag(),
+        quantity=quantity,
+        light=light,
     )
     positional = (
         args.nside,
