@@ -21,6 +21,7 @@ from rps_rs.errors import EphemerisError, OutputError
 from rps_rs.maps import pipeline as maps
 from rps_rs.maps import users
 from rps_rs.positioning.emission import emission_coordinates, emission_geometry
+from rps_rs.positioning.in_view import check_light_rule
 from rps_rs.positioning.light import light_model
 from rps_rs.positioning.location import locate, locate_events
 from rps_rs.positioning.status import Status
@@ -416,6 +417,13 @@ API_ROWS = [
         r"shapiro body 'sun' needs the Sun's position",
     ),
     (
+        "light-rule-all-in-view",
+        lambda p: check_light_rule("all-in-view", "shapiro"),
+        ValueError,
+        r"select 'all-in-view' is not available with Shapiro light yet; valid with --light shapiro: fixed, max-j, "
+        r"min-gdop",
+    ),
+    (
         "map-unknown-quantity",
         lambda p: maps.validate_quantity("v-error"),
         ValueError,
@@ -498,6 +506,16 @@ CLI_ROWS = [
         "map-shapiro-bodies-without-shapiro",
         lambda p: [*MAP, "--satellites", "2,5,20,23", "--shapiro-bodies", "earth,sun", "--out", str(p / "o")],
         r"--shapiro-bodies earth,sun needs --light shapiro",
+    ),
+    (
+        "track-shapiro-min-dd",
+        lambda p: _track(p, "--select", "min-dd", "--light", "shapiro"),
+        r"select 'min-dd' is not available with Shapiro light yet",
+    ),
+    (
+        "track-unknown-light",
+        lambda p: _track(p, "--light", "newton"),
+        r"unknown light model 'newton'; valid: minkowski, shapiro",
     ),
     (
         "map-unknown-quantity",

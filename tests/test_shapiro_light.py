@@ -191,3 +191,21 @@ def test_s_error_map_on_a_small_sphere(tmp_path):
     d = {k: np.load(tmp_path / k / "delta_d_m.npy") for k in runs}
     assert np.isfinite(d["earth"]).all() and (d["earth"] > 0).all() and d["earth"].max() < 1.0
     assert np.abs(d["earth,sun"] - d["earth"]).max() < 1e-6
+
+
+def test_track_on_shapiro_light_round_trips_and_records_the_light(tmp_path):
+    # oracle: the true receiver event (case nominal: the same world lines for XT and TX, so
+    # Delta_d is the Shapiro XT -> TX round trip, <= 1e-6 m for every epoch with |J| not tiny)
+    # and the Minkowski track's choice of satellites (max-j: J moves by ~1e-9 relative)
+    from rps_rs import receiver_track
+
+    kw = dict(select="max-j", case="nominal", mask_deg=10.0)
+    site = (39.47, -0.38, 50.0, "2024-03-20T00:00:00Z", 0.5, 600.0, "galileo-fs,gps-sps")
+    shap = receiver_track(*site, out_dir=tmp_path / "s", light="shapiro", **kw)
+    mink = receiver_track(*site, out_dir=tmp_path / "m", **kw)
+    assert (shap.summary["light"], shap.summary["shapiro_bodies"]) == ("shapiro", ["earth"])
+    assert "light" not in mink.summary
+    assert shap.summary["delta_d_m_max"] <= 1e-6
+    read = lambda run: (run.out_dir / "track.csv").read_text().splitlines()  # noqa: E731
+    sats = lambda rows: [r.split(",")[3] for r in rows]  # noqa: E731
+    assert sats(read(shap)) == sats(read(mink))

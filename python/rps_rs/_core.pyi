@@ -250,6 +250,7 @@ def select_tuples(
     status: _I8,
     chunk: int = 64,
     threads: int | None = None,
+    light: ShapiroLight | None = None,
 ) -> None: ...
 def position_status_codes() -> list[tuple[str, int]]: ...
 

@@ -31,12 +31,13 @@ import numpy as np
 from .. import dd
 from .all_in_view import dilution_of_precision, locate_all_in_view
 from .emission import emission_coordinates
+from .light import Light, as_light
 from .selection import select_best
 from .status import Status
 from .u_error import DIRECTIONS, u_errors
 from .validation import as_dd_rows
 
-__all__ = ["RULES", "InViewResult", "position_in_view", "validate_mask_deg"]
+__all__ = ["RULES", "SHAPIRO_RULES", "InViewResult", "check_light_rule", "position_in_view", "validate_mask_deg"]
 
 #: Selection rules: the given four, the best visible 4-tuple by ``|J|``, Delta_d or GDOP, or all in view.
 RULES = ("fixed", "max-j", "min-dd", "min-gdop", "all-in-view")
@@ -143,6 +144,21 @@ def _check_rule(select: str, fixed, n: int) -> Optional[tuple[int, ...]]:
     return idx
 
 
+#: Rules available with Shapiro light (min-dd screens with Minkowski bounds, all-in-view has no Shapiro solver).
+SHAPIRO_RULES = ("fixed", "max-j", "min-gdop")
+
+
+def check_light_rule(select: str, light) -> Light:
+    """The light as a :class:`~rps_rs.positioning.light.Light`; ValueError for a rule Shapiro light lacks."""
+    lt = as_light(light)
+    if not lt.is_minkowski and select not in SHAPIRO_RULES:
+        raise ValueError(
+            f"select {select!r} is not available with Shapiro light yet; valid with --light shapiro: "
+            f"{', '.join(SHAPIRO_RULES)}"
+        )
+    return lt
+
+
 def position_in_view(
     events,
     lines,
@@ -154,6 +170,7 @@ def position_in_view(
     chunk: int = 64,
     threads: Optional[int] = None,
     candidates_of: Optional[Callable[[np.ndarray], np.ndarray]] = None,
+    light=None,
 ) -> InViewResult:
     """Locate M users with the satellites in view by the rule ``select``.
 
@@ -185,6 +202,9 @@ def position_in_view(
         others, which are then not visible. The results are those without it whenever it
         is such a superset. Used only when users share few instants (at most 1/8 as many
         distinct t as users: the points are evaluated once per instant).
+    light : str or rps_rs.positioning.light.Light or None, optional
+        The light of XT and TX (default ``"minkowski"``); Shapiro light with the rules
+        fixed, max-j and min-gdop only (see :func:`check_light_rule`).
 
     Returns
     -------
@@ -193,8 +213,10 @@ def position_in_view(
     Raises
     ------
     ValueError
-        For an unknown rule or direction, or ``fixed`` missing, misplaced or invalid.
+        For an unknown rule, direction or light, ``fixed`` missing, misplaced or invalid, or a
+        rule not available with Shapiro light.
     """
+    lt = check_light_rule(select, light)
     if direction not in DIRECTIONS:
         raise ValueError(f"direction: unknown {direction!r}; valid: {', '.join(DIRECTIONS)}")
     xt_lines, tx_lines = (lines.nominal, lines.perturbed) if direction == "paper" else (lines.perturbed, lines.nominal)
@@ -208,7 +230,8 @@ def position_in_view(
         approx = _approximate_points(xt_lines, ev[:, 0, 0])
         if approx is not None:
             only = np.asarray(candidates_of(approx), dtype=bool) | ~np.isfinite(approx).all(axis=2)
-    xt = emission_coordinates(ev, xt_lines, chunk=chunk, threads=threads, points=visible_of is not None, only=only)
+    pts = visible_of is not None
+    xt = emission_coordinates(ev, xt_lines, chunk=chunk, threads=threads, points=pts, only=only, light=lt)
     solved = xt.status == Status.OK
     if visible_of is None:
         visible = solved.copy()
@@ -218,7 +241,7 @@ def position_in_view(
     n_visible = visible.sum(axis=1).astype(np.int16)
     nan = np.full(m, np.nan)
     if select in _TUPLE_RULES:
-        sel = select_best(ev, xt.tau, xt_lines, tx_lines, visible, select, chunk=chunk, threads=threads)
+        sel = select_best(ev, xt.tau, xt_lines, tx_lines, visible, select, chunk=chunk, threads=threads, light=lt)
         used = np.zeros((m, n), dtype=bool)
         ok = sel.chosen[:, 0] >= 0
         used[np.nonzero(ok)[0][:, None], sel.chosen[ok]] = True
@@ -236,15 +259,17 @@ def position_in_view(
         )
     if select == "fixed":
         assert fixed_idx is not None
-        return _fixed(ev, xt, xt_lines, tx_lines, fixed_idx, visible, n_visible, direction, chunk, threads)
+        return _fixed(ev, xt_lines, tx_lines, fixed_idx, visible, n_visible, direction, (chunk, threads, lt))
     return _all_in_view(ev, xt.tau, xt_lines, tx_lines, visible, n_visible, nan, chunk, threads)
 
 
-def _fixed(ev, xt, xt_lines, tx_lines, idx, visible, n_visible, direction, chunk, threads) -> InViewResult:
+def _fixed(ev, xt_lines, tx_lines, idx, visible, n_visible, direction, execution) -> InViewResult:
+    chunk, threads, light = execution
     m, n = visible.shape
     four = list(idx)
     nominal, perturbed = (xt_lines, tx_lines) if direction == "paper" else (tx_lines, xt_lines)
-    u = u_errors(ev, nominal.select(four), perturbed.select(four), direction=direction, chunk=chunk, threads=threads)
+    nom, per = nominal.select(four), perturbed.select(four)
+    u = u_errors(ev, nom, per, direction=direction, chunk=chunk, threads=threads, light=light)
     dop = dilution_of_precision(ev, u.tau, xt_lines.select(four), chunk=chunk, threads=threads)
     status = u.status.copy()
     dd_m, dt_m, jac, vt = u.delta_d_m.copy(), u.delta_t_m.copy(), u.jacobian.copy(), u.tetra_volume.copy()

@@ -30,6 +30,7 @@ import numpy as np
 from .. import _core
 from ..dd import to_float
 from .batches import BLOCK_USERS, blockwise, flat
+from .light import as_light
 from .validation import as_dd_rows, check_execution, check_lines
 
 __all__ = ["MAX_VISIBLE", "RULES", "Selection", "select_best"]
@@ -96,6 +97,7 @@ def select_best(
     chunk: int = 64,
     threads: int | None = None,
     block: int = BLOCK_USERS,
+    light=None,
 ) -> Selection:
     """The best visible 4-tuple of satellites for every user under ``rule``, and its U-error.
 
@@ -117,6 +119,10 @@ def select_best(
     chunk, threads, block : optional
         Execution only, as in :func:`~rps_rs.positioning.emission.emission_coordinates`;
         results do not depend on them.
+    light : optional
+        The light of the chosen tuple's TX (see :func:`~rps_rs.positioning.location.locate`);
+        ``tau`` should come from XT on the same light. With Shapiro light the ``min-dd``
+        screen's bounds (a Minkowski linearisation) are not rigorous: use fixed, max-j or min-gdop.
 
     Returns
     -------
@@ -139,6 +145,7 @@ def select_best(
     if len(tx_lines) != n:
         raise ValueError(f"tx_lines: expected {n} world lines (as many as xt_lines), got {len(tx_lines)}")
     check_execution(chunk, threads)
+    core_light = as_light(light).core()
     ev = as_dd_rows("events", events, 4)
     t = as_dd_rows("tau", tau, n)
     vis = np.asarray(visible)
@@ -173,6 +180,7 @@ def select_best(
             status,
             chunk,
             threads,
+            core_light,
         )
 
     chosen, n_vis, event, j, vt, gdop, dd, dt, status = blockwise(m, layout, call, block)

@@ -32,7 +32,8 @@ import numpy as np
 from ..constants import C_M_S
 from ..dd import to_float
 from ..io import outputs, stages
-from ..positioning.in_view import RULES, InViewResult, position_in_view, validate_mask_deg
+from ..positioning.in_view import RULES, InViewResult, check_light_rule, position_in_view, validate_mask_deg
+from ..positioning.light import event_time_s, light_model
 from ..positioning.u_error import DIRECTIONS
 from ..worldlines.constellations import candidate_satellites, orbital_elements, satellite_worldlines
 from ..worldlines.orbits import CASES as PERTURBATION_CASES
@@ -194,6 +195,7 @@ def receiver_track(
     direction: str = "paper",
     satellites=None,
     on_progress: Optional[Callable[[int, int], None]] = None,
+    light=None,
 ) -> TrackRun:
     """Position one Earth-fixed receiver at every epoch of a span and write the track.
 
@@ -229,6 +231,10 @@ def receiver_track(
         which are then the only candidates.
     on_progress : callable or None, optional
         ``on_progress(done, total)`` after each block of epochs.
+    light : str or rps_rs.positioning.light.Light or None, optional
+        The light of XT and TX (default ``"minkowski"``); ``"shapiro"`` or a Light with
+        ``bodies=("earth", "sun")`` (the Sun read from DE421 at every epoch) with the rules
+        fixed, max-j and min-gdop. The summary then adds ``light`` and ``shapiro_bodies``.
 
     Returns
     -------
@@ -254,6 +260,8 @@ def receiver_track(
         raise ValueError(f"case: unknown case {case!r}; valid cases: {', '.join(CASES)}")
     if direction not in DIRECTIONS:
         raise ValueError(f"direction: unknown {direction!r}; valid: {', '.join(DIRECTIONS)}")
+    lt = check_light_rule(select, light)
+    extras = {} if lt.is_minkowski else lt.describe()
     ids, names, fixed = candidate_satellites(constellations, satellites, fixed=select == "fixed")
     instants = track_instants(start, span_h, step)
     lead = utc_after(instants[0], -LEAD_S)
@@ -279,6 +287,7 @@ def receiver_track(
         "case": case,
         "mask_deg": mask,
         "direction": direction,
+        **extras,
     }
     job = stages.JobDir(out_dir, min_free_bytes=len(instants) * 400 + 16 * 2**20)
     if job.is_complete(STAGE_NAME, params):
@@ -291,20 +300,24 @@ def receiver_track(
     labels = [s.name for s in ids]
     parts: list[InViewResult] = []
     t_parts: list[np.ndarray] = []
-    for lo in range(0, len(instants), EPOCHS_PER_CALL):
-        chunk_utc = instants[lo : lo + EPOCHS_PER_CALL]
+    # with the Sun's tidal delay and no given position, one epoch per call: the Sun is read at each epoch
+    per_sun = not lt.is_minkowski and "sun" in lt.bodies and lt.sun_position_m is None
+    per_call = 1 if per_sun else EPOCHS_PER_CALL
+    for lo in range(0, len(instants), per_call):
+        chunk_utc = instants[lo : lo + per_call]
         rx = receiver_events(latitude_deg, longitude_deg, height_m, utc=chunk_utc, epoch=lead)
+        at = lt if not per_sun else light_model(lt.model, lt.bodies, t_s=event_time_s(rx.events_dd), epoch=lead)
 
         def visible_of(emission: np.ndarray, rx=rx) -> np.ndarray:
             return visibility(rx, emission, mask_deg=mask).visible
 
         res = position_in_view(
-            rx.events_dd, lines, select=select, direction=direction, fixed=fixed, visible_of=visible_of
+            rx.events_dd, lines, select=select, direction=direction, fixed=fixed, visible_of=visible_of, light=at
         )
         parts.append(res)
         t_parts.append(to_float(coordinate_time_dd(chunk_utc, instants[0])) / C_M_S)
         if on_progress is not None:
-            on_progress(min(lo + EPOCHS_PER_CALL, len(instants)), len(instants))
+            on_progress(min(lo + per_call, len(instants)), len(instants))
     res = InViewResult.concatenate(parts)
     t_s = np.concatenate(t_parts)
     summary = _summary(res, select, names, mask, case, time.perf_counter() - t_wall)
@@ -317,6 +330,7 @@ def receiver_track(
         step_s=step,
         direction=direction,
         satellites=labels,
+        **extras,
     )
     title = (
         f"{float(latitude_deg):.4f}°, {float(longitude_deg):.4f}°, {float(height_m):g} m; "

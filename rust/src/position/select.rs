@@ -56,9 +56,10 @@
 //!   confirmation. This is the "rigorous-ish" margin: not a proof, checked
 //!   against the exhaustive search in the tests.
 
-use super::batch::{fix_from, Lines};
+use super::batch::{fix_on, Lines};
 use super::dop::dop;
 use super::jacobian::geometry;
+use super::shapiro::ShapiroLight;
 use super::status::Status;
 use super::tx::RootRule;
 use crate::dd::DD;
@@ -343,12 +344,12 @@ fn delta(fix_event: &Vec4, event: &Vec4) -> (DD, DD) {
 }
 
 /// The double-double score of one tuple (None: not eligible).
-fn confirm(rule: Rule, event: &Vec4, s: [&Sat; 4]) -> Option<f64> {
+fn confirm(rule: Rule, event: &Vec4, s: [&Sat; 4], light: Option<&ShapiroLight>) -> Option<f64> {
     let v = match rule {
         Rule::MaxJ => -geometry(event, &s.map(|t| t.xt)).jacobian.abs(),
         Rule::MinGdop => dop(event, &s.map(|t| t.xt.0)).ok()?.gdop,
         Rule::MinDd => {
-            let fix = fix_from(Ok(s.map(|t| t.tx)), &RootRule::Nearest(*event));
+            let fix = fix_on(Ok(s.map(|t| t.tx)), &RootRule::Nearest(*event), light);
             delta(&fix.event, event).0.hi
         }
     };
@@ -379,7 +380,7 @@ fn n_tuples(v: usize) -> usize {
 }
 
 /// The best tuple (positions into `sats`) by screening and confirmation.
-fn best_tuple(rule: Rule, event: &Vec4, sats: &[Sat]) -> Option<[usize; 4]> {
+fn best_tuple(rule: Rule, event: &Vec4, sats: &[Sat], light: Option<&ShapiroLight>) -> Option<[usize; 4]> {
     let v = sats.len();
     let mut bounds: Vec<(f64, f64)> = Vec::with_capacity(n_tuples(v));
     for_tuples(v, |_, t| bounds.push(screen(rule, t.map(|i| &sats[i]))));
@@ -393,7 +394,7 @@ fn best_tuple(rule: Rule, event: &Vec4, sats: &[Sat]) -> Option<[usize; 4]> {
             // NaN lo: surely not eligible; never confirmed
             let fresh = if first { lo <= thr } else { lo > done && lo <= thr };
             if fresh {
-                if let Some(sc) = confirm(rule, event, t.map(|i| &sats[i])) {
+                if let Some(sc) = confirm(rule, event, t.map(|i| &sats[i]), light) {
                     if best.map_or(true, |(bs, bt)| sc < bs || (sc == bs && t < bt)) {
                         best = Some((sc, t));
                     }
@@ -413,11 +414,11 @@ fn best_tuple(rule: Rule, event: &Vec4, sats: &[Sat]) -> Option<[usize; 4]> {
 }
 
 /// The chosen tuple's U-error (as `u_error`, from the given tau).
-fn finish(event: &Vec4, sats: &[Sat], t: [usize; 4], n_visible: usize) -> Selection {
+fn finish(event: &Vec4, sats: &[Sat], t: [usize; 4], n_visible: usize, light: Option<&ShapiroLight>) -> Selection {
     let s = t.map(|i| &sats[i]);
     let geo = geometry(event, &s.map(|x| x.xt));
     let gdop = dop(event, &s.map(|x| x.xt.0)).map_or(f64::NAN, |d| d.gdop);
-    let fix = fix_from(Ok(s.map(|x| x.tx)), &RootRule::Nearest(*event));
+    let fix = fix_on(Ok(s.map(|x| x.tx)), &RootRule::Nearest(*event), light);
     let (dd, dt) = delta(&fix.event, event);
     Selection {
         chosen: s.map(|x| x.index as i32),
@@ -444,6 +445,21 @@ fn usable(event: &Vec4, tau: &[DD], visible: &[bool], xt: &Lines, tx: &Lines) ->
 /// `tau[i]` is satellite i's XT proper time on `xt[i]` (NaN: unusable),
 /// `visible[i]` its visibility; the four lines sets are in the same order.
 pub fn select(event: &Vec4, tau: &[DD], visible: &[bool], xt: &Lines, tx: &Lines, rule: Rule) -> Selection {
+    select_on(event, tau, visible, xt, tx, rule, None)
+}
+
+/// `select` with TX (the chosen tuple's U-error, and the MinDd scores) on
+/// Minkowski (None) or Shapiro light. The MinDd screen stays the Minkowski
+/// linearisation: its bounds hold for Minkowski TX only.
+pub fn select_on(
+    event: &Vec4,
+    tau: &[DD],
+    visible: &[bool],
+    xt: &Lines,
+    tx: &Lines,
+    rule: Rule,
+    light: Option<&ShapiroLight>,
+) -> Selection {
     if !is_finite(event) {
         return Selection::none(Status::NotFinite, 0);
     }
@@ -452,19 +468,19 @@ pub fn select(event: &Vec4, tau: &[DD], visible: &[bool], xt: &Lines, tx: &Lines
     if v < 4 {
         return Selection::none(Status::TooFewInView, v);
     }
-    match best_tuple(rule, event, &sats) {
-        Some(t) => finish(event, &sats, t, v),
-        None => Selection::none(no_tuple_status(rule, event, &sats), v),
+    match best_tuple(rule, event, &sats, light) {
+        Some(t) => finish(event, &sats, t, v, light),
+        None => Selection::none(no_tuple_status(rule, event, &sats, light), v),
     }
 }
 
 /// Why no tuple is eligible: for `MinDd` the lexicographically first
 /// tuple's TX status, else NotFinite (J) or RankDeficient (GDOP).
-fn no_tuple_status(rule: Rule, event: &Vec4, sats: &[Sat]) -> Status {
+fn no_tuple_status(rule: Rule, event: &Vec4, sats: &[Sat], light: Option<&ShapiroLight>) -> Status {
     match rule {
         Rule::MaxJ => Status::NotFinite,
         Rule::MinGdop => Status::RankDeficient,
-        Rule::MinDd => finish(event, sats, [0, 1, 2, 3], sats.len()).status,
+        Rule::MinDd => finish(event, sats, [0, 1, 2, 3], sats.len(), light).status,
     }
 }
 
@@ -479,14 +495,14 @@ pub fn select_exhaustive(event: &Vec4, tau: &[DD], visible: &[bool], xt: &Lines,
     }
     let mut best: Option<(f64, [usize; 4])> = None;
     for_tuples(v, |_, t| {
-        if let Some(sc) = confirm(rule, event, t.map(|i| &sats[i])) {
+        if let Some(sc) = confirm(rule, event, t.map(|i| &sats[i]), None) {
             if best.map_or(true, |(bs, _)| sc < bs) {
                 best = Some((sc, t));
             }
         }
     });
     match best {
-        Some((_, t)) => finish(event, &sats, t, v),
-        None => Selection::none(no_tuple_status(rule, event, &sats), v),
+        Some((_, t)) => finish(event, &sats, t, v, None),
+        None => Selection::none(no_tuple_status(rule, event, &sats, None), v),
     }
 }

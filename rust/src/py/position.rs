@@ -12,7 +12,7 @@ use crate::position::dop::{dop_from, Dop};
 use crate::position::fill::{par_fill, Cols, Rows, Widths};
 use crate::position::jacobian::geometry;
 use crate::position::least_squares::locate_lsq_from;
-use crate::position::select::{select, Rule, MAX_VISIBLE};
+use crate::position::select::{select_on, Rule, MAX_VISIBLE};
 use crate::position::status::Status;
 use crate::position::tx::RootRule;
 use crate::position::xt::{emission_time, emission_time_on, Emission};
@@ -592,9 +592,10 @@ fn emission_dop(
 /// (-1 when none), n_visible (M,) uint8, event (M*4, 2), jacobian, vt, gdop,
 /// delta_d, delta_t (M,) f64 (metres) and status (M,) int8. More than
 /// MAX_VISIBLE visible satellites with a finite tau for one user is a
-/// ValueError (bounded work: C(64, 4) = 635376 tuples).
+/// ValueError (bounded work: C(64, 4) = 635376 tuples). `light`: the TX
+/// light (None: Minkowski).
 #[pyfunction]
-#[pyo3(signature = (events, tau, visible, xt_lines, tx_lines, rule, chosen, n_visible, event, jacobian, vt, gdop, delta_d, delta_t, status, chunk=64, threads=None))]
+#[pyo3(signature = (events, tau, visible, xt_lines, tx_lines, rule, chosen, n_visible, event, jacobian, vt, gdop, delta_d, delta_t, status, chunk=64, threads=None, light=None))]
 #[allow(clippy::too_many_arguments)] // one parameter per argument of the Python signature
 fn select_tuples(
     py: Python<'_>,
@@ -615,7 +616,9 @@ fn select_tuples(
     status: Out1<'_, i8>,
     chunk: usize,
     threads: Option<usize>,
+    light: Option<Bound<'_, ShapiroLight>>,
 ) -> PyResult<()> {
+    let light = rust_light(light.as_ref());
     let rule = Rule::parse(rule)
         .ok_or_else(|| PyValueError::new_err(format!("rule: expected one of {:?}, got {rule:?}", Rule::NAMES)))?;
     let (xl, tl) = (xt_lines.lines.clone(), tx_lines.lines.clone());
@@ -674,7 +677,7 @@ fn select_tuples(
         chunk,
         cols,
         &widths,
-        |i| select(&ev[i], &taus[i], &vis[i * k..(i + 1) * k], &xr, &tr, rule),
+        |i| select_on(&ev[i], &taus[i], &vis[i * k..(i + 1) * k], &xr, &tr, rule, light.as_ref()),
         |s, r, j| {
             r.dd(0, j, s.event);
             r.f64(1, j, s.jacobian);

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 from ..progress import with_progress
+from .light_args import add_light, light_from
 
 
 def register(sub) -> None:
@@ -83,19 +84,7 @@ def register(sub) -> None:
         "locates itself with Minkowski light from emission coordinates made with Shapiro light, both on the "
         "case's world lines; the same files, summary.json adds quantity, light and shapiro_bodies)",
     )
-    p.add_argument(
-        "--light",
-        default=None,
-        help="light of XT and TX: minkowski (flat light cones, the default for the U-error) or shapiro (the light "
-        "cones of the GCRS metric to first order: the Shapiro delay of --shapiro-bodies; the default for the "
-        "S-error, which requires it)",
-    )
-    p.add_argument(
-        "--shapiro-bodies",
-        default="earth",
-        help="with --light shapiro: earth (default, 2 GM_E ln((r_A + r + rho) / (r_A + r - rho))) or earth,sun "
-        "(+ the Sun's tidal delay, the Sun from DE421 at the users' time)",
-    )
+    add_light(p, "the default for the U-error; the S-error requires shapiro, its default")
     p.add_argument("--pdf", action="store_true", help="also write map.pdf")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print summary.json to stdout when done")
@@ -110,14 +99,11 @@ def _in_view(args) -> bool:
 def _light(args):
     """(quantity, Light) from the flags, validated before any work."""
     from ...maps.pipeline import validate_quantity
-    from ...positioning.light import Light, parse_shapiro_bodies
+    from ...positioning.light import Light
 
-    bodies = parse_shapiro_bodies(args.shapiro_bodies)
-    light = None if args.light is None else Light(args.light, bodies)
-    if args.shapiro_bodies != "earth" and (light is None or light.is_minkowski) and args.quantity != "s-error":
-        raise ValueError(f"--shapiro-bodies {args.shapiro_bodies} needs --light shapiro")
+    light = light_from(args, shapiro_implied=args.quantity == "s-error")
     quantity, light = validate_quantity(args.quantity, light)
-    return quantity, Light(light.model, bodies)
+    return quantity, Light(light.model, args.shapiro_bodies)
 
 
 def _run_in_view(args) -> int:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+from .light_args import add_light, light_from
+
 
 def register(sub) -> None:
     p = sub.add_parser(
@@ -39,6 +41,7 @@ def register(sub) -> None:
     )
     p.add_argument("--mask-deg", type=float, default=10.0, help="elevation mask, degrees in [0, 90) (default 10)")
     p.add_argument("--direction", default="paper", help="paper (XT nominal, TX perturbed) or receiver (the reverse)")
+    add_light(p, "the default; shapiro with --select fixed, max-j or min-gdop")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print summary.json to stdout when done")
     p.add_argument("--out", required=True, metavar="DIR", help="output directory (created if missing)")
@@ -63,6 +66,7 @@ def run(args) -> int:
         mask_deg=args.mask_deg,
         direction=args.direction,
         satellites=args.satellites,
+        light=light_from(args),
     )
     run_ = with_progress(
         "positioning epochs", None, lambda on: receiver_track(**call, on_progress=on), quiet=args.no_progress
