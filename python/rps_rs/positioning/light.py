@@ -1,8 +1,8 @@
 """Light models of XT and TX: Minkowski (the paper's) or Shapiro.
 
-``"minkowski"``: signals on the flat light cones, time of flight |x - x_A|
+``"minkowski"``: signals on the flat light cones, time of flight ``|x - x_A|``
 (c = 1, metres). ``"shapiro"``: the light cones of the GCRS metric to first
-order, time of flight |x - x_A| + Delta with the Earth's Shapiro delay
+order, time of flight ``|x - x_A| + Delta`` with the Earth's Shapiro delay
 ``Delta_E = 2 GM_E ln((r_A + r + rho) / (r_A + r - rho))`` (r_A, r the
 geocentric distances of emitter and receiver, rho theirs) and, with ``"sun"``
 among the bodies, the Sun's tidal delay (the GCRS holds the Sun only through
