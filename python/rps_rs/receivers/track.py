@@ -36,6 +36,7 @@ from ..positioning.in_view import RULES, InViewResult, check_light_rule, positio
 from ..positioning.light import event_time_s, light_model
 from ..positioning.u_error import DIRECTIONS
 from ..worldlines.constellations import candidate_satellites, orbital_elements, satellite_worldlines
+from ..worldlines.metric import metric_choice
 from ..worldlines.orbits import CASES as PERTURBATION_CASES
 from .events import receiver_events
 from .timescales import coordinate_time_dd, utc_after
@@ -196,6 +197,9 @@ def receiver_track(
     satellites=None,
     on_progress: Optional[Callable[[int, int], None]] = None,
     light=None,
+    metric: str = "paper",
+    zonal: int = 2,
+    bodies=(),
 ) -> TrackRun:
     """Position one Earth-fixed receiver at every epoch of a span and write the track.
 
@@ -235,6 +239,9 @@ def receiver_track(
         The light of XT and TX (default ``"minkowski"``); ``"shapiro"`` or a Light with
         ``bodies=("earth", "sun")`` (the Sun read from DE421 at every epoch) with the rules
         fixed, max-j and min-gdop. The summary then adds ``light`` and ``shapiro_bodies``.
+    metric, zonal, bodies : optional
+        The metric of the perturbed world lines, as :func:`~rps_rs.worldlines.metric.metric_choice`
+        takes them (default the paper's, nothing added).
 
     Returns
     -------
@@ -258,6 +265,7 @@ def receiver_track(
         raise ValueError(f"select: unknown rule {select!r}; valid: {', '.join(RULES)}")
     if case not in CASES:
         raise ValueError(f"case: unknown case {case!r}; valid cases: {', '.join(CASES)}")
+    choice = metric_choice(metric, zonal, bodies)
     if direction not in DIRECTIONS:
         raise ValueError(f"direction: unknown {direction!r}; valid: {', '.join(DIRECTIONS)}")
     lt = check_light_rule(select, light)
@@ -288,6 +296,7 @@ def receiver_track(
         "mask_deg": mask,
         "direction": direction,
         **extras,
+        **choice.summary_items(),
     }
     job = stages.JobDir(out_dir, min_free_bytes=len(instants) * 400 + 16 * 2**20)
     if job.is_complete(STAGE_NAME, params):
@@ -296,7 +305,7 @@ def receiver_track(
         return TrackRun(job.path, json.loads((job.path / "summary.json").read_text()), True)
 
     tau_end_m = (span_h * 3600.0 + LEAD_S + 1.0) * C_M_S
-    lines = satellite_worldlines(ids, lead, case, None if case == "nominal" else tau_end_m)
+    lines = satellite_worldlines(ids, lead, case, None if case == "nominal" else tau_end_m, metric=choice)
     labels = [s.name for s in ids]
     parts: list[InViewResult] = []
     t_parts: list[np.ndarray] = []
@@ -331,11 +340,14 @@ def receiver_track(
         direction=direction,
         satellites=labels,
         **extras,
+        metric=choice.metric,
+        zonal=choice.zonal,
+        bodies=list(choice.bodies),
     )
     title = (
         f"{float(latitude_deg):.4f}°, {float(longitude_deg):.4f}°, {float(height_m):g} m; "
         f"{', '.join(names)}; {select}; case {case}; mask {mask:g}°"
-    )
+    ) + choice.title_suffix().replace("   ", "; ")
 
     def write(st: stages.Stage) -> None:
         from ..paper import style

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 from .light_args import add_light, light_from
+from .metric_args import add_metric, choice
 
 
 def register(sub) -> None:
@@ -39,6 +40,7 @@ def register(sub) -> None:
     p.add_argument(
         "--case", default="all", help="perturbation case: nominal, earth, moon, sun, moon+sun, j2, all (default all)"
     )
+    add_metric(p)
     p.add_argument("--mask-deg", type=float, default=10.0, help="elevation mask, degrees in [0, 90) (default 10)")
     p.add_argument("--direction", default="paper", help="paper (XT nominal, TX perturbed) or receiver (the reverse)")
     add_light(p, "the default; shapiro with --select fixed, max-j or min-gdop")
@@ -67,6 +69,7 @@ def run(args) -> int:
         direction=args.direction,
         satellites=args.satellites,
         light=light_from(args),
+        **choice(args).kwargs(),
     )
     run_ = with_progress(
         "positioning epochs", None, lambda on: receiver_track(**call, on_progress=on), quiet=args.no_progress
