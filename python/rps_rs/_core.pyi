@@ -35,6 +35,7 @@ __all__ = [
     "OrbitSet",
     "orbit_integrate",
     "gcrs_tidal",
+    "ShapiroLight",
     "xt_emission",
     "tx_locate",
     "tx_from_events",
@@ -138,6 +139,19 @@ def orbit_integrate(
 def gcrs_tidal(x_m: Sequence[float], d_m: Sequence[float]) -> tuple[float, float]: ...
 
 # positioning kernels, in place (rust/src/py/position.rs)
+@final
+class ShapiroLight:
+    def __new__(
+        cls,
+        bodies: Sequence[str],
+        sun_position_m: tuple[float, float, float] | Sequence[float] | None = None,
+        gm_earth_m3_s2: float | None = None,
+        gm_sun_m3_s2: float | None = None,
+    ) -> ShapiroLight: ...
+    @property
+    def bodies(self) -> list[str]: ...
+    def delay(self, emitters: _F64, receivers: _F64) -> _F64: ...
+
 def xt_emission(
     events: _F64,
     lines: WorldLines,
@@ -148,6 +162,7 @@ def xt_emission(
     threads: int | None = None,
     points: _F64 | None = None,
     only: NDArray[np.bool_] | None = None,
+    light: ShapiroLight | None = None,
 ) -> None: ...
 def tx_locate(
     tau: _F64,
@@ -157,6 +172,7 @@ def tx_locate(
     reference: _F64 | None = None,
     chunk: int = 64,
     threads: int | None = None,
+    light: ShapiroLight | None = None,
 ) -> None: ...
 def tx_from_events(
     g: _F64,
@@ -165,6 +181,7 @@ def tx_from_events(
     reference: _F64 | None = None,
     chunk: int = 64,
     threads: int | None = None,
+    light: ShapiroLight | None = None,
 ) -> None: ...
 def emission_geometry(
     events: _F64,
@@ -188,6 +205,8 @@ def u_errors(
     vt: _F64,
     chunk: int = 64,
     threads: int | None = None,
+    xt_light: ShapiroLight | None = None,
+    tx_light: ShapiroLight | None = None,
 ) -> None: ...
 def lsq_locate(
     tau: _F64,
@@ -232,6 +251,7 @@ def select_tuples(
     status: _I8,
     chunk: int = 64,
     threads: int | None = None,
+    light: ShapiroLight | None = None,
 ) -> None: ...
 def position_status_codes() -> list[tuple[str, int]]: ...
 

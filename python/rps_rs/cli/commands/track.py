@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+from .light_args import add_light, light_from
 from .metric_args import add_metric, choice
 
 
@@ -42,6 +43,7 @@ def register(sub) -> None:
     add_metric(p)
     p.add_argument("--mask-deg", type=float, default=10.0, help="elevation mask, degrees in [0, 90) (default 10)")
     p.add_argument("--direction", default="paper", help="paper (XT nominal, TX perturbed) or receiver (the reverse)")
+    add_light(p, "the default; shapiro with --select fixed, max-j or min-gdop")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print summary.json to stdout when done")
     p.add_argument("--out", required=True, metavar="DIR", help="output directory (created if missing)")
@@ -66,6 +68,7 @@ def run(args) -> int:
         mask_deg=args.mask_deg,
         direction=args.direction,
         satellites=args.satellites,
+        light=light_from(args),
         **choice(args).kwargs(),
     )
     run_ = with_progress(
