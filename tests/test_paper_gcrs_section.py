@@ -3,7 +3,8 @@
 Oracles: every orbit number of the section is the one :func:`integrate_orbits` gives for that case
 and metric (a separate call); the GCRS map behind the difference figure is the one the map pipeline
 computes with the GCRS world lines (a separate ``uerror_map``), so the section's map statistics and
-differences follow from the two maps' files; the section is appended and everything before it is the
+differences follow from the two maps' files; the section's S-error numbers are those of a separate
+``uerror_map(quantity="s-error")`` on the GCRS world lines; the section is appended and everything before it is the
 paper model's report (the same lines as a run without it). Nside 2, one map, to stay fast.
 """
 
@@ -58,6 +59,22 @@ def test_section_map_is_the_map_pipelines_gcrs_map(run, tmp_path):
     assert data["max_abs_difference_m"] == float(np.nanmax(np.abs(d_gcrs - d_paper)))
     assert data["max_abs_difference_m"] > 0.0
     assert (run / gcrs_section.FIGURE).stat().st_size > 0
+
+
+def test_section_s_error_is_the_map_pipelines_s_error_map(run, tmp_path):
+    gcrs = dataclasses.replace(RealSolvers(), metric=metric_choice("gcrs"))
+    m = maps.uerror_map(
+        2, 15000.0, 19.0, (2, 5, 20, 23), "all", "paper", None, tmp_path / "s", gcrs.compute,
+        build_worldlines=gcrs.build_worldlines, codes=MAP_STATUS_CODES, quantity="s-error",
+    )  # fmt: skip
+    s_err = np.load(m.out_dir / "delta_d_m.npy")
+    data = json.loads((run / "tables/gcrs_metric.json").read_text())["s_error"]
+    assert data["median_mm"] == float(np.nanmedian(s_err) * 1000.0)
+    assert data["max_mm"] == float(np.nanmax(s_err) * 1000.0)
+    # the Earth's Shapiro delay is 14-20 mm from the ground to Galileo; the S-error is of its size, not zero
+    assert 1.0 < data["median_mm"] < 200.0
+    assert (run / gcrs_section.S_ERROR_FIGURE).stat().st_size > 0
+    assert "S-error" in (run / "report.md").read_text()
 
 
 def test_section_is_appended_to_the_paper_models_report(run, tmp_path):

@@ -5,11 +5,14 @@ of IAU 2000 B1.3: R_max - R_min of Galileo satellite 1 for the six cases, the cl
 and the constraint drift max |g(u,u) + 1| (the runs are the radial stage's own for the paper's
 metric, cached, plus six GCRS orbits), and the 19 h / 15 000 km Delta_d map of the paper's four
 satellites in both metrics with a figure of their difference (the paper-metric map is the
-``maps-t19`` stage's file; the GCRS map is computed here, a few hundred ms at Nside 16).
+``maps-t19`` stage's file; the GCRS map is computed here, a few hundred ms at Nside 16), and on
+the same GCRS world lines the S-error map: the Delta_d of receivers that locate themselves with
+Minkowski light from emission coordinates made with the Earth's Shapiro delay.
 
-Files (new, in their own stage ``gcrs-metric``): ``tables/gcrs_metric.json`` and
-``figures/gcrs_delta_d_difference.png``. The stage is not part of ``provenance.json``'s stage list,
-so every file of the paper's model keeps its bytes; ``report.md`` only gains the section.
+Files (new, in their own stage ``gcrs-metric``): ``tables/gcrs_metric.json``,
+``figures/gcrs_delta_d_difference.png`` and ``figures/gcrs_s_error.png``. The stage is not part of
+``provenance.json``'s stage list, so every file of the paper's model keeps its bytes; ``report.md``
+only gains the section.
 """
 
 from __future__ import annotations
@@ -20,14 +23,16 @@ import numpy as np
 
 from ..io import stages
 from ..maps import files, users
+from ..positioning.light import light_model
 from ..worldlines.orbits import CASES
 from . import style
 
-__all__ = ["STAGE", "TITLE", "FIGURE", "run_gcrs_stage", "section_lines"]
+__all__ = ["STAGE", "TITLE", "FIGURE", "S_ERROR_FIGURE", "run_gcrs_stage", "section_lines"]
 
 STAGE = "gcrs-metric"
 TITLE = "The paper's model and the GCRS metric"
 FIGURE = "figures/gcrs_delta_d_difference.png"
+S_ERROR_FIGURE = "figures/gcrs_s_error.png"
 #: The map of the comparison: the paper's Fig. 10 sphere.
 T_HOURS, RADIUS_KM = 19.0, 15000.0
 
@@ -53,6 +58,7 @@ def run_gcrs_stage(job, config, orbit_summary: Callable, build_gcrs_worldlines: 
         return None
     paper_map = job.path / "maps" / spec.key / "delta_d_m.npy"
     params = {"map": stages.sha256_file(paper_map), "solver": tag, "case": config.case, "direction": config.direction}
+    params["s_error"] = "shapiro earth"
 
     def body(st):
         rows = []
@@ -63,17 +69,15 @@ def run_gcrs_stage(job, config, orbit_summary: Callable, build_gcrs_worldlines: 
         lines = build_gcrs_worldlines(satellites=tuple(config.satellites), case=config.case, t_hours=T_HOURS)
         d_gcrs = np.asarray(compute(crowd.events_dd, lines, config.direction)["delta_d_m"], dtype=np.float64)
         d_paper = np.load(paper_map)
+        s_err = compute(crowd.events_dd, lines, config.direction, quantity="s-error", light=light_model("shapiro"))
+        s_err = np.asarray(s_err["delta_d_m"], dtype=np.float64)
         diff = d_gcrs - d_paper
-        with style.figure_style():
-            title = (
-                f"Δ_d(GCRS) − Δ_d(paper) (m)   t = {T_HOURS:g} h   R = {RADIUS_KM:g} km   satellites "
-                f"{', '.join(str(s) for s in config.satellites)}   case {config.case}"
-            )
-            fig, _ = files.mollweide_figure(diff, title=title, unit="m")
-            try:
-                st.write(FIGURE, lambda tmp: style.save_png(fig, tmp))
-            finally:
-                style.pyplot().close(fig)
+        where = (
+            f"t = {T_HOURS:g} h   R = {RADIUS_KM:g} km   satellites "
+            f"{', '.join(str(s) for s in config.satellites)}   case {config.case}"
+        )
+        _write_map(st, FIGURE, diff, f"Δ_d(GCRS) − Δ_d(paper) (m)   {where}", "m")
+        _write_map(st, S_ERROR_FIGURE, s_err * 1000.0, f"S-error Δ_d, GCRS, Earth's Shapiro delay (mm)   {where}", "mm")
         st.write_json(
             "tables/gcrs_metric.json",
             {
@@ -86,6 +90,11 @@ def run_gcrs_stage(job, config, orbit_summary: Callable, build_gcrs_worldlines: 
                     "max_abs_difference_m": float(np.nanmax(np.abs(diff))),
                     "median_abs_difference_m": float(np.nanmedian(np.abs(diff))),
                 },
+                "s_error": {
+                    "light": "shapiro",
+                    "shapiro_bodies": "earth",
+                    **{f"{q}_mm": float(f(s_err) * 1000.0) for q, f in _S_STATS},
+                },
             },
         )
 
@@ -95,7 +104,17 @@ def run_gcrs_stage(job, config, orbit_summary: Callable, build_gcrs_worldlines: 
     return json.loads((job.path / "tables/gcrs_metric.json").read_text())
 
 
+def _write_map(st, name: str, values, title: str, unit: str) -> None:
+    with style.figure_style():
+        fig, _ = files.mollweide_figure(values, title=title, unit=unit)
+        try:
+            st.write(name, lambda tmp: style.save_png(fig, tmp))
+        finally:
+            style.pyplot().close(fig)
+
+
 _KEYS = ("r_max_minus_r_min_m", "u0_minus_gamma", "max_abs_constraint")
+_S_STATS = (("min", np.nanmin), ("median", np.nanmedian), ("max", np.nanmax))
 _STATS = ("median", "max")
 
 
@@ -139,4 +158,17 @@ def section_lines(data) -> list[str]:
         f"![Δ_d(GCRS) − Δ_d(paper)]({FIGURE})",
         "",
     ]
+    if "s_error" in data:
+        e = data["s_error"]
+        lines += [
+            "The S-error on the same sphere and GCRS world lines: receivers that locate themselves with Minkowski "
+            "light (the paper's TX) from emission coordinates made with the Earth's Shapiro delay "
+            f"(`rps-rs map --quantity s-error --metric gcrs`): Δ_d from {e['min_mm']:.1f} mm to {e['max_mm']:.1f} mm, "
+            f"median {e['median_mm']:.1f} mm. The paper's model has no Shapiro delay (its S-error is 0 by "
+            "construction); a delay common to the four satellites would only shift the located time, so the "
+            "position error comes from the differences between the four delays, amplified by the geometry:",
+            "",
+            f"![S-error]({S_ERROR_FIGURE})",
+            "",
+        ]
     return lines
