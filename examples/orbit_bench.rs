@@ -7,14 +7,16 @@
 //!
 //! x y z (optional): a reference geocentric position at tau_end (decimal
 //! strings, metres, e.g. heyoka's); the position error is then printed.
-//! With ORBIT_BENCH_SINGLE set, the constellation is skipped (profiling).
+//! With ORBIT_BENCH_SINGLE set, the constellation is skipped (profiling);
+//! ORBIT_BENCH_INTEGRATOR=encke times the Encke integrator (default direct),
+//! ORBIT_BENCH_CASE another case than all.
 
 use rps_rs::dd::DD;
 use rps_rs::dynamics::bodies::{state_from_spk_terms, BodiesSolution, Body};
 use rps_rs::dynamics::geodesic::Case;
 use rps_rs::dynamics::Metric;
 use rps_rs::worldline::nominal::{CircularOrbit, Constellation};
-use rps_rs::worldline::perturbed::{bodies_t_end_m, integrate_satellite, integrate_satellites};
+use rps_rs::worldline::perturbed::{bodies_t_end_m, integrate_satellite, integrate_satellites, Integrator};
 use rps_rs::worldline::WorldLine;
 use std::sync::Arc;
 use std::time::Instant;
@@ -128,14 +130,24 @@ fn main() {
     let rtol: f64 = args.get(1).map_or(1e-18, |s| s.parse().expect("rtol"));
     let repeats: usize = args.get(2).map_or(5, |s| s.parse().expect("repeats"));
     let reference: Option<Vec<DD>> = (args.len() >= 6).then(|| args[3..6].iter().map(|s| parse_dd(s)).collect());
-    let case = Case::parse("all").unwrap();
+    let case = Case::parse(&std::env::var("ORBIT_BENCH_CASE").unwrap_or("all".into())).expect("ORBIT_BENCH_CASE");
+    let integ = std::env::var("ORBIT_BENCH_INTEGRATOR")
+        .ok()
+        .map_or(Integrator::Direct, |s| Integrator::parse(&s).expect("ORBIT_BENCH_INTEGRATOR: direct or encke"));
     let orbits: Vec<CircularOrbit> = (1..=27).map(|n| Constellation::Galileo.orbit(n, false).unwrap()).collect();
-    let init = [(Body::Moon, state_from_spk_terms(&MOON_KM)), (Body::Sun, state_from_spk_terms(&SUN_KM))];
+    let mut init = Vec::new();
+    if case.moon {
+        init.push((Body::Moon, state_from_spk_terms(&MOON_KM)));
+    }
+    if case.sun {
+        init.push((Body::Sun, state_from_spk_terms(&SUN_KM)));
+    }
     let t_end = bodies_t_end_m(&orbits, 2.0);
     let (bodies_s, _, bodies) = best_of(repeats, || BodiesSolution::integrate(&init, t_end, rtol).unwrap());
     let bodies = Arc::new(bodies);
-    let (sat_s, sat_cpu_s, run) =
-        best_of(repeats, || integrate_satellite(bodies.clone(), Metric::Paper, case, &orbits[0], 2.0, rtol).unwrap());
+    let (sat_s, sat_cpu_s, run) = best_of(repeats, || {
+        integrate_satellite(bodies.clone(), Metric::Paper, integ, case, &orbits[0], 2.0, rtol).unwrap()
+    });
     let s = run.stats;
     println!(
         "rtol {rtol:e}: bodies {:.3} ms; satellite 1: {:.3} ms wall, {:.3} ms cpu, {} steps, {} rejected, {} rhs evals ({:.3} us cpu/eval incl. engine)",
@@ -159,7 +171,7 @@ fn main() {
         return;
     }
     let (all_s, _, runs) =
-        best_of(repeats.min(3), || integrate_satellites(&bodies, Metric::Paper, case, &orbits, 2.0, rtol));
+        best_of(repeats.min(3), || integrate_satellites(&bodies, Metric::Paper, integ, case, &orbits, 2.0, rtol));
     assert!(runs.iter().all(|r| r.is_ok()));
     println!("27 satellites: {:.1} ms on {} rayon threads", all_s * 1e3, rayon::current_num_threads());
 }

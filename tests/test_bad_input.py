@@ -259,6 +259,18 @@ API_ROWS = [
         r"zonal degree 4: the EGM2008 zonal terms are available with metric 'gcrs' only",
     ),
     (
+        "orbit-unknown-integrator",
+        lambda p: integrate_orbits([1], case="earth", integrator="rk4"),
+        ValueError,
+        r"unknown integrator 'rk4': valid direct, encke",
+    ),
+    (
+        "orbit-encke-with-gcrs-metric",
+        lambda p: integrate_orbits([1], case="earth", metric="gcrs", integrator="encke"),
+        ValueError,
+        r"integrator 'encke' with metric 'gcrs' invalid: the Encke integrator is available with metric 'paper' only",
+    ),
+    (
         "orbit-duplicate-satellites",
         lambda p: integrate_orbits([1, 1], case="earth"),
         ValueError,
@@ -507,6 +519,16 @@ CLI_ROWS = [
         "orbit-unknown-metric",
         lambda p: ["orbit", "--metric", "schwarzschild"],
         r"unknown metric 'schwarzschild': valid paper, gcrs",
+    ),
+    (
+        "orbit-unknown-integrator",
+        lambda p: ["orbit", "--integrator", "rk4"],
+        r"unknown integrator 'rk4': valid direct, encke",
+    ),
+    (
+        "orbit-encke-with-gcrs-metric",
+        lambda p: ["orbit", "--metric", "gcrs", "--integrator", "encke"],
+        r"integrator 'encke' with metric 'gcrs' invalid: the Encke integrator is available with metric 'paper' only",
     ),
     (
         "orbit-radius-inside-earth",

@@ -10,7 +10,13 @@ the 27 Galileo satellites in parallel. All lengths and times are metres
 ``metric="gcrs"`` integrates the GCRS metric of IAU 2000 B1.3 instead
 (rust/src/dynamics/gcrs.rs), in geocentric coordinates.
 
-Raises ValueError for bad arguments (unknown case, metric, constellation or
+``integrator="encke"`` integrates, in the paper's metric, the deviation from
+the nominal circular world line with float64 stages and a double-double
+state (rust/src/worldline/encke.rs) instead of the full state in
+double-double: about 5x faster, the same model and accuracy budget
+(docs/design.md, "Encke integration").
+
+Raises ValueError for bad arguments (unknown case, metric, integrator, constellation or
 satellite; a satellite repeated or not an integer; circular orbits that are
 not 4 finite numbers; radius not finite or <= R_earth; rtol outside 1e-28..1e-12;
 periods outside (0, 100]; epoch outside the ephemeris) and
@@ -31,6 +37,7 @@ from .ephemeris import PRESET_EPOCH_UTC, Ephemeris, geocentric_states
 __all__ = [
     "CASES",
     "METRICS",
+    "INTEGRATORS",
     "GCRS_CONSTRAINT_NOTE",
     "DEFAULT_RTOL",
     "OrbitResult",
@@ -54,6 +61,9 @@ METRICS = ("paper", "gcrs")
 #: 5e4 km and 5.5e-11 m at 1.5e5 km, so <= 1e-10 m everywhere in the paper;
 #: rtol 1e-17 would give 5.4e-11 m for Galileo but 5e-10 m at 1.5e5 km.
 DEFAULT_RTOL = 1e-18
+#: How the geodesics are integrated: the full state in double-double (default) or, in the paper's
+#: metric, the Encke deviation from the nominal circle with float64 stages and a double-double state.
+INTEGRATORS = ("direct", "encke")
 #: What g(u,u) + 1 does in this model (said in every output).
 CONSTRAINT_NOTE = (
     "g(u,u)+1 is not conserved beyond ~1e-11 with the Sun on: the paper's metric "
@@ -105,6 +115,11 @@ class OrbitResult:
 
     def __len__(self) -> int:
         return len(self.core)
+
+    @property
+    def integrator(self) -> str:
+        """How the geodesics were integrated: ``'direct'`` or ``'encke'``."""
+        return self.core.integrator
 
     @property
     def labels(self) -> list:
@@ -307,6 +322,7 @@ def integrate_orbits(
     prograde: bool = False,
     metric: str = "paper",
     zonal: int = 2,
+    integrator: str = "direct",
 ) -> OrbitResult:
     """Integrate perturbed satellites (geodesics of the paper's or the GCRS metric) and measure R(tau).
 
@@ -339,6 +355,10 @@ def integrate_orbits(
     zonal : int, optional
         With ``metric="gcrs"``: the highest zonal degree N in 2..6; J3..JN of EGM2008 (Pavlis et al.
         2012, tide-free, reference radius 6378136.3 m) are added to the case's Earth (default 2: none).
+    integrator : {"direct", "encke"}, optional
+        :data:`INTEGRATORS`: the full state in double-double (default), or with ``metric="paper"`` the
+        deviation from the nominal circle (Encke) with float64 stages and a double-double state, the
+        same model within the same error budget at a fraction of the cost.
 
     Returns
     -------
@@ -359,6 +379,13 @@ def integrate_orbits(
         raise ValueError(f"zonal degree {zonal!r} invalid: valid 2..{MAX_ZONAL}")
     if int(zonal) > 2 and metric != "gcrs":
         raise ValueError(f"zonal degree {zonal}: the EGM2008 zonal terms are available with metric 'gcrs' only")
+    if not isinstance(integrator, str) or integrator not in INTEGRATORS:
+        raise ValueError(f"unknown integrator {integrator!r}: valid {', '.join(INTEGRATORS)}")
+    if integrator == "encke" and metric != "paper":
+        raise ValueError(
+            f"integrator 'encke' with metric '{metric}' invalid: the Encke integrator is available with metric "
+            "'paper' only"
+        )
     sats = None if satellites is None else _satellite_numbers(satellites, constellation)
     circ = None if circular is None else _circular_orbits(circular)
     periods = _number("periods", periods, "0 < periods <= 100")
@@ -379,6 +406,7 @@ def integrate_orbits(
         prograde=bool(prograde),
         metric=metric,
         zonal=int(zonal),
+        integrator=integrator,
     )
     wall = time.perf_counter() - start
     return OrbitResult(core, epoch, spk, wall)
@@ -438,12 +466,13 @@ def perturbed_worldlines(
     prograde=False,
     metric="paper",
     zonal=2,
+    integrator="direct",
 ):
     """Geocentric perturbed world lines of ``satellites``, for positioning.
 
     Parameters
     ----------
-    satellites, case, constellation, epoch, periods, rtol, radius_m, spk, prograde, metric, zonal
+    satellites, case, constellation, epoch, periods, rtol, radius_m, spk, prograde, metric, zonal, integrator
         As :func:`integrate_orbits`.
 
     Returns
@@ -457,5 +486,5 @@ def perturbed_worldlines(
         As :func:`integrate_orbits`.
     """
     return integrate_orbits(
-        satellites, case, constellation, epoch, periods, rtol, radius_m, None, spk, prograde, metric, zonal
+        satellites, case, constellation, epoch, periods, rtol, radius_m, None, spk, prograde, metric, zonal, integrator
     ).worldlines()

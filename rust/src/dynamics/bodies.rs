@@ -12,8 +12,10 @@
 use crate::constants::{gm_m, C_M_S, GM_EARTH_M3_S2, GM_MOON_M3_S2, GM_SUN_M3_S2};
 use crate::dd::DD;
 use crate::dynamics::body_positions::PositionTable;
+use crate::dynamics::relative_table::RelativeTable;
 use crate::rk::{integrate, OdeSystem, RkError, RkOptions, RkStats, Solution};
 use std::ops::Range;
+use std::sync::OnceLock;
 
 /// At most Earth, Moon, Sun.
 pub const MAX_BODIES: usize = 3;
@@ -111,6 +113,9 @@ pub struct BodiesSolution {
     sol: Option<Solution>,
     /// Positions-only copy of the dense output, for the satellites' stages.
     table: Option<PositionTable>,
+    /// The other bodies seen from the Earth and the Earth's velocity in
+    /// float64 (the Encke right-hand side), built on first use.
+    relative: OnceLock<Option<RelativeTable>>,
     t_end: DD,
 }
 
@@ -130,13 +135,20 @@ impl BodiesSolution {
         }
         let gm: Vec<DD> = bodies.iter().map(|b| b.gm_m()).collect();
         if bodies.len() == 1 {
-            return Ok(BodiesSolution { bodies, gm, sol: None, table: None, t_end });
+            return Ok(BodiesSolution { bodies, gm, sol: None, table: None, relative: OnceLock::new(), t_end });
         }
         let sys = NBody { gm: gm.clone() };
         let opts = RkOptions { rtol: (rtol * BODIES_RTOL_FACTOR).max(1e-28), dense: true, ..RkOptions::default() };
         let sol = integrate(&sys, DD::ZERO, &y0, t_end, &opts)?;
         let table = Some(PositionTable::build(&sol, bodies.len()));
-        Ok(BodiesSolution { bodies, gm, sol: Some(sol), table, t_end })
+        Ok(BodiesSolution { bodies, gm, sol: Some(sol), table, relative: OnceLock::new(), t_end })
+    }
+
+    /// rho_B = x_B - x_E of the Moon and/or Sun and v_E in float64
+    /// (`relative_table`), built on first use; None with the Earth alone
+    /// (it stays at rest at the origin).
+    pub fn relative_f64(&self) -> Option<&RelativeTable> {
+        self.relative.get_or_init(|| self.sol.as_ref().and_then(|s| RelativeTable::build(s, self.n_bodies()))).as_ref()
     }
 
     /// Number of propagated bodies, the Earth included (1..=3).

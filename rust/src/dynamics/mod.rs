@@ -9,8 +9,10 @@
 
 pub mod bodies;
 pub mod body_positions;
+pub mod encke;
 pub mod gcrs;
 pub mod geodesic;
+pub mod relative_table;
 
 /// Which metric the satellites' geodesics follow.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -13,7 +13,8 @@ use crate::dynamics::geodesic::{Case, CASE_NAMES};
 use crate::dynamics::{Metric, METRIC_NAMES};
 use crate::worldline::nominal::{CircularOrbit, Constellation};
 use crate::worldline::perturbed::{
-    bodies_t_end_m, check_orbit, check_rtol, integrate_satellites, OrbitError, OrbitRun, PerturbedWorldLine,
+    bodies_t_end_m, check_integrator, check_orbit, check_rtol, integrate_satellites, Integrator, OrbitError, OrbitRun,
+    PerturbedWorldLine, INTEGRATOR_NAMES,
 };
 use crate::worldline::radius::{radius_extrema, RadiusExtrema, DEFAULT_PER_STEP};
 use crate::worldline::{EvalError, WorldLine};
@@ -45,6 +46,7 @@ pub struct OrbitSet {
     labels: Vec<String>,
     case: String,
     metric: Metric,
+    integrator: Integrator,
     bodies_wall_s: f64,
 }
 
@@ -140,10 +142,12 @@ fn body_initial_states(case: Case, terms_km: &PyReadonlyArray3<'_, f64>) -> PyRe
 /// optionally replaced by `radius_m`) and/or `circular` (radius_m, Theta,
 /// psi, a0 in degrees). `metric`: 'paper' (the paper's g = eta + phi delta)
 /// or 'gcrs' (IAU 2000 B1.3); `zonal` N in 2..=6 adds EGM2008's J3..JN to
-/// the Earth of the GCRS metric (2: none). Raises ValueError for bad
-/// arguments, RuntimeError if an integration fails.
+/// the Earth of the GCRS metric (2: none). `integrator`: 'direct' (the
+/// full state in double-double) or 'encke' (the deviation from the nominal
+/// circle with float64 stages; metric 'paper' only). Raises ValueError for
+/// bad arguments, RuntimeError if an integration fails.
 #[pyfunction]
-#[pyo3(signature = (bodies_terms_km, case, periods, rtol, constellation="galileo", satellites=None, circular=None, radius_m=None, prograde=false, metric="paper", zonal=2))]
+#[pyo3(signature = (bodies_terms_km, case, periods, rtol, constellation="galileo", satellites=None, circular=None, radius_m=None, prograde=false, metric="paper", zonal=2, integrator="direct"))]
 #[allow(clippy::too_many_arguments)] // one parameter per argument of the Python signature (pinned API)
 fn orbit_integrate(
     py: Python<'_>,
@@ -158,6 +162,7 @@ fn orbit_integrate(
     prograde: bool,
     metric: &str,
     zonal: i64,
+    integrator: &str,
 ) -> PyResult<OrbitSet> {
     let mut m = Metric::parse(metric).ok_or_else(|| {
         PyValueError::new_err(format!("unknown metric '{metric}': valid {}", METRIC_NAMES.join(", ")))
@@ -174,6 +179,10 @@ fn orbit_integrate(
         }
         Metric::Paper => {}
     }
+    let integ = Integrator::parse(integrator).ok_or_else(|| {
+        PyValueError::new_err(format!("unknown integrator '{integrator}': valid {}", INTEGRATOR_NAMES.join(", ")))
+    })?;
+    check_integrator(integ, m).map_err(value_error)?;
     let c = Case::parse(case)
         .ok_or_else(|| PyValueError::new_err(format!("unknown case '{case}': valid {}", CASE_NAMES.join(", "))))?;
     check_rtol(rtol).map_err(value_error)?;
@@ -188,7 +197,7 @@ fn orbit_integrate(
             let start = Instant::now();
             let bodies = Arc::new(BodiesSolution::integrate(&init, t_end, rtol).map_err(OrbitError::Integration)?);
             let wall = start.elapsed().as_secs_f64();
-            let runs = integrate_satellites(&bodies, m, c, &orbits, periods, rtol);
+            let runs = integrate_satellites(&bodies, m, integ, c, &orbits, periods, rtol);
             let results: Vec<Result<Run, String>> = {
                 use rayon::prelude::*;
                 runs.into_par_iter()
@@ -204,7 +213,7 @@ fn orbit_integrate(
         })
         .map_err(value_error)?;
     let runs = results.into_iter().collect::<Result<Vec<_>, _>>().map_err(PyRuntimeError::new_err)?;
-    Ok(OrbitSet { bodies, runs, labels, case: case.to_string(), metric: m, bodies_wall_s })
+    Ok(OrbitSet { bodies, runs, labels, case: case.to_string(), metric: m, integrator: integ, bodies_wall_s })
 }
 
 type Evaluated<'py> = (Bound<'py, PyArray3<f64>>, Bound<'py, PyArray1<i8>>);
@@ -281,6 +290,12 @@ impl OrbitSet {
         self.metric.name()
     }
 
+    /// 'direct' or 'encke'.
+    #[getter]
+    fn integrator(&self) -> &'static str {
+        self.integrator.name()
+    }
+
     /// Wall time of the shared bodies integration, seconds.
     #[getter]
     fn bodies_wall_s(&self) -> f64 {
@@ -336,8 +351,7 @@ impl OrbitSet {
 
     /// Accepted step end points of satellite `index` (tau = 0 first), (N, 2) metres.
     fn step_times<'py>(&self, py: Python<'py>, index: i64) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let sol = self.get(index)?.run.line.solution();
-        let t: Vec<DD> = (0..=sol.steps()).map(|i| sol.step_time(i)).collect();
+        let t = self.get(index)?.run.line.step_times();
         Ok(write_dd_column(py, &t))
     }
 

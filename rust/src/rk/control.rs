@@ -19,6 +19,54 @@ const ERR_OLD_MIN: f64 = 1e-4;
 /// A step shorter than this fraction of max(|t|, span) is below DD resolution.
 const H_MIN_REL: f64 = 1e-30;
 
+/// The PI step-size controller (Gustafsson; Hairer–Wanner IV.2), shared by
+/// the double-double engine and the float64-stage engine (`mixed`).
+pub(super) struct PiController {
+    err_old: f64,
+    rejected_last: bool,
+}
+
+impl PiController {
+    pub fn new() -> Self {
+        PiController { err_old: ERR_OLD_MIN, rejected_last: false }
+    }
+
+    /// Step factor after a rejected attempt with error norm `err` (> 1).
+    pub fn rejected(&mut self, err: f64) -> f64 {
+        self.rejected_last = true;
+        (SAFETY * err.powf(-BETA1)).max(FAC_MIN)
+    }
+
+    /// Step factor after an accepted step with error norm `err` (<= 1); no
+    /// growth right after a rejection.
+    pub fn accepted(&mut self, err: f64) -> f64 {
+        let mut fac = if err == 0.0 { FAC_MAX } else { SAFETY * err.powf(-BETA1) * self.err_old.powf(BETA2) };
+        fac = fac.clamp(FAC_MIN, FAC_MAX);
+        if self.rejected_last {
+            fac = fac.min(1.0);
+        }
+        self.err_old = err.max(ERR_OLD_MIN);
+        self.rejected_last = false;
+        fac
+    }
+}
+
+/// Clips the trial step h from t so that the last step lands exactly on
+/// t_end (no sliver of a last step); true when this is the last step.
+/// Errs when h has fallen below double-double resolution.
+pub(super) fn clip_step(t: DD, t_end: DD, span: DD, h: &mut DD) -> Result<bool, RkError> {
+    let remaining = t_end - t;
+    let last = *h * 1.01 >= remaining;
+    if last {
+        *h = remaining;
+    }
+    let h_floor = H_MIN_REL * t.hi.abs().max(span.hi);
+    if h.hi.is_nan() || h.hi <= h_floor {
+        return Err(RkError::StepSizeUnderflow { t: t.hi });
+    }
+    Ok(last)
+}
+
 /// Hairer–Wanner starting step (Solving ODEs I, II.4), made independent of
 /// the unit of time: from |y0|, |f0| and a difference estimate of |f'|, all
 /// in the error norm, with time measured in the unit T = |y0| / |f0| (the
@@ -105,24 +153,14 @@ pub(super) fn run_adaptive<S: OdeSystem>(
         Some(h) => h,
         None => initial_step(sys, &mut ws, &groups, t0, y0, span, opts)?,
     };
-    let mut err_old = ERR_OLD_MIN;
-    let mut rejected_last = false;
+    let mut ctl = PiController::new();
     let mut attempts = 0usize;
     loop {
         if attempts >= opts.max_steps {
             return Err(RkError::MaxSteps { t: t.hi });
         }
         attempts += 1;
-        // land exactly on t_end; avoid a sliver of a last step
-        let remaining = t_end - t;
-        let last = h * 1.01 >= remaining;
-        if last {
-            h = remaining;
-        }
-        let h_floor = H_MIN_REL * t.hi.abs().max(span.hi);
-        if h.hi.is_nan() || h.hi <= h_floor {
-            return Err(RkError::StepSizeUnderflow { t: t.hi });
-        }
+        let last = clip_step(t, t_end, span, &mut h)?;
         if !ws.trial(sys, t, &y, h) {
             return Err(RkError::NonFinite { t: t.hi });
         }
@@ -132,9 +170,7 @@ pub(super) fn run_adaptive<S: OdeSystem>(
         }
         if err > 1.0 {
             sol.stats.rejected += 1;
-            let fac = (SAFETY * err.powf(-BETA1)).max(FAC_MIN);
-            h *= fac;
-            rejected_last = true;
+            h *= ctl.rejected(err);
             continue;
         }
         // accept
@@ -143,14 +179,7 @@ pub(super) fn run_adaptive<S: OdeSystem>(
         if last {
             break;
         }
-        let mut fac = if err == 0.0 { FAC_MAX } else { SAFETY * err.powf(-BETA1) * err_old.powf(BETA2) };
-        fac = fac.clamp(FAC_MIN, FAC_MAX);
-        if rejected_last {
-            fac = fac.min(1.0);
-        }
-        err_old = err.max(ERR_OLD_MIN);
-        rejected_last = false;
-        h *= fac;
+        h *= ctl.accepted(err);
     }
     sol.stats.rhs_evals = ws.rhs_evals;
     Ok(sol)

@@ -64,6 +64,16 @@ impl Solution {
         &self.states[i * self.dim..(i + 1) * self.dim]
     }
 
+    /// The interpolant coefficients d_1..d_9 of step i in 0..steps() (power
+    /// k at (k - 1) * dim), empty without dense output; for re-expressions of
+    /// the dense output such as the bodies' float64 table.
+    pub fn step_coeffs(&self, i: usize) -> &[DD] {
+        if !self.dense {
+            return &[];
+        }
+        &self.coeffs[i * DEGREE * self.dim..(i + 1) * DEGREE * self.dim]
+    }
+
     /// Dense output y(t) for t in the span, into out (len dim). Step
     /// endpoints return the stored states exactly.
     pub fn eval_into(&self, t: DD, out: &mut [DD]) -> Result<(), RkError> {

@@ -7,11 +7,14 @@
 //! This file holds the `WorldLine` trait, `EvalError` and `check_span`; the
 //! submodules hold the world lines themselves and what they are built from:
 //! `nominal` (analytic circular Schwarzschild orbits), `perturbed`
-//! (satellites integrated on the dynamics of `crate::dynamics`),
+//! (satellites integrated on the dynamics of `crate::dynamics`), `encke`
+//! (a perturbed trajectory as the nominal circle plus an integrated
+//! deviation),
 //! `positions_table` (their positions per step in Newton form, for TX),
 //! `guess_table` (a float64 Hermite table for XT's first guesses) and
 //! `radius` (extrema of the geocentric radius on the dense output).
 
+pub mod encke;
 pub mod guess_table;
 pub mod nominal;
 pub mod perturbed;

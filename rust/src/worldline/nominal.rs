@@ -72,6 +72,29 @@ impl NominalWorldLine {
         DD::TAU / self.rate.abs()
     }
 
+    /// da/dtau = -+ Omega gamma (1/m).
+    pub fn rate(&self) -> DD {
+        self.rate
+    }
+
+    /// Spatial X(tau) and U(tau) in float64 from the double-double phase
+    /// a0 + rate tau, its low part carried to first order: within ~2 ulp of
+    /// R (a float64 phase alone, ~13 rad after two periods, would be off by
+    /// up to 9e-16 rad, 3e-8 m). For right-hand sides that use the circle as
+    /// a reference (`dynamics::encke`), not for positions.
+    pub fn spatial_f64(&self, tau: DD) -> ([f64; 3], [f64; 3]) {
+        let a = self.orbit.a0 + self.rate * tau;
+        let (s0, c0) = a.hi.sin_cos();
+        let (sa, ca) = (s0 + c0 * a.lo, c0 - s0 * a.lo);
+        // the plane's vectors at full precision: their float64 rounding
+        // would be the same relative error at every tau, a systematic one
+        let comb = |a: DD, b: DD, sign: f64| (ca * a.hi + sign * sa * b.hi) + (ca * a.lo + sign * sa * b.lo);
+        let (p, q, rp, rq) = (&self.p, &self.q, &self.rp, &self.rq);
+        let x = [comb(p[0], q[0], 1.0), comb(p[1], q[1], 1.0), sa * q[2].hi + sa * q[2].lo];
+        let u = [comb(rq[0], rp[0], -1.0), comb(rq[1], rp[1], -1.0), ca * rq[2].hi + ca * rq[2].lo];
+        (x, u)
+    }
+
     /// Phase a(tau).
     pub fn phase(&self, tau: DD) -> DD {
         self.orbit.a0 + self.rate * tau

@@ -5,6 +5,11 @@
 //!
 //!   X_A(tau) = (t(tau), x_sat(tau) - x_E(t(tau))),
 //!   U_A(tau) = dX_A/dtau = (u0, u^i - v_E^i u0).
+//!
+//! Two integrators (`Integrator`): the direct double-double integration of
+//! the full state (the default), or, in the paper's metric, the Encke
+//! deviation from the nominal circle with float64 stages (`encke`), which
+//! is geocentric already.
 
 use crate::constants::R_EARTH_M;
 use crate::dd::DD;
@@ -14,6 +19,7 @@ use crate::dynamics::geodesic::{Case, Geodesic};
 use crate::dynamics::Metric;
 use crate::rk::{integrate, RkError, RkOptions, RkStats, Solution};
 use crate::spacetime::Vec4;
+use crate::worldline::encke::{self, EnckeTrajectory};
 use crate::worldline::guess_table::GuessTable;
 use crate::worldline::nominal::{CircularOrbit, NominalWorldLine};
 use crate::worldline::positions_table::SatPositions;
@@ -29,9 +35,41 @@ pub const PERIODS_MAX: f64 = 100.0;
 /// (relative): u0 exceeds gamma by at most ~1e-8 here.
 pub const BODIES_SPAN_MARGIN: f64 = 1e-3;
 
+/// How a satellite's geodesic is integrated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Integrator {
+    /// The full state in double-double (Verner 9(8), `rk`): the default.
+    Direct,
+    /// The deviation from the nominal circle, float64 stages and a
+    /// double-double state (`encke`); the paper's metric only.
+    Encke,
+}
+
+/// The integrators, by name.
+pub const INTEGRATOR_NAMES: [&str; 2] = ["direct", "encke"];
+
+impl Integrator {
+    pub fn parse(name: &str) -> Option<Integrator> {
+        match name {
+            "direct" => Some(Integrator::Direct),
+            "encke" => Some(Integrator::Encke),
+            _ => None,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Integrator::Direct => "direct",
+            Integrator::Encke => "encke",
+        }
+    }
+}
+
 /// Why a satellite could not be integrated (whole-call problems).
 #[derive(Clone, Debug, PartialEq)]
 pub enum OrbitError {
+    /// The Encke integrator with a metric other than the paper's.
+    EnckeNeedsPaperMetric(&'static str),
     BadRadius(f64),
     BadPeriods(f64),
     BadRtol(f64),
@@ -46,6 +84,10 @@ pub enum OrbitError {
 impl std::fmt::Display for OrbitError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
+            OrbitError::EnckeNeedsPaperMetric(m) => write!(
+                f,
+                "integrator 'encke' with metric '{m}' invalid: the Encke integrator is available with metric 'paper' only"
+            ),
             OrbitError::BadRadius(r) => {
                 write!(f, "orbit radius {r} m invalid: valid finite radius > R_earth = {R_EARTH_M} m")
             }
@@ -92,9 +134,19 @@ pub fn bodies_t_end_m(orbits: &[CircularOrbit], periods: f64) -> DD {
     t * (1.0 + BODIES_SPAN_MARGIN)
 }
 
+/// A satellite's integrated trajectory.
+enum Trajectory {
+    /// The full state (t, x, y, z, u0, u1, u2, u3) with its dense output,
+    /// in the frame where the Earth started at rest at the origin (paper)
+    /// or geocentric (GCRS).
+    Direct(Solution),
+    /// Geocentric: the nominal circle plus the integrated deviation.
+    Encke(Box<EnckeTrajectory>),
+}
+
 /// An integrated satellite: its own dense output plus the shared bodies.
 pub struct PerturbedWorldLine {
-    sat: Solution,
+    traj: Trajectory,
     bodies: Arc<BodiesSolution>,
     /// float64 first guesses for XT (None only if sampling failed); this
     /// and `positions` are built on first use, so an orbit run that never
@@ -106,8 +158,8 @@ pub struct PerturbedWorldLine {
 
 impl PerturbedWorldLine {
     /// The world line of an integrated satellite.
-    fn new(sat: Solution, bodies: Arc<BodiesSolution>) -> PerturbedWorldLine {
-        PerturbedWorldLine { sat, bodies, guess: OnceLock::new(), positions: OnceLock::new() }
+    fn new(traj: Trajectory, bodies: Arc<BodiesSolution>) -> PerturbedWorldLine {
+        PerturbedWorldLine { traj, bodies, guess: OnceLock::new(), positions: OnceLock::new() }
     }
 
     /// The float64 guess table (XT's opening), built on first use.
@@ -123,27 +175,47 @@ impl PerturbedWorldLine {
             .as_ref()
     }
 
-    /// The positions-only table (TX), built on first use.
+    /// The positions-only table (TX) of a direct integration, built on
+    /// first use (None for an Encke trajectory, whose positions are the
+    /// circle's plus the deviation's).
     pub(crate) fn positions(&self) -> Option<&SatPositions> {
+        let Trajectory::Direct(sat) = &self.traj else { return None };
         self.positions
             .get_or_init(|| {
                 let bodies = &self.bodies;
                 let earth = |t: DD| Some((bodies.earth_position(t)?, bodies.earth_piece(t)?));
-                SatPositions::build(&self.sat, &earth)
+                SatPositions::build(sat, &earth)
             })
             .as_ref()
     }
 
-    pub fn solution(&self) -> &Solution {
-        &self.sat
+    /// The accepted step end points (tau = 0 first).
+    pub fn step_times(&self) -> Vec<DD> {
+        match &self.traj {
+            Trajectory::Direct(sat) => (0..=sat.steps()).map(|i| sat.step_time(i)).collect(),
+            Trajectory::Encke(e) => e.step_times().to_vec(),
+        }
     }
 
     /// Raw satellite state (t, x, y, z, u0, u1, u2, u3) at tau (not geocentric
-    /// in the paper metric; geocentric in the GCRS metric).
+    /// in the paper metric; geocentric in the GCRS metric). An Encke
+    /// trajectory adds the Earth's state to its geocentric one.
     pub fn raw_state(&self, tau: DD) -> Result<[DD; 8], EvalError> {
         check_span(tau, self.span())?;
         let mut y = [DD::ZERO; 8];
-        self.sat.eval_into(tau, &mut y).map_err(|_| EvalError::OutsideSpan)?;
+        match &self.traj {
+            Trajectory::Direct(sat) => sat.eval_into(tau, &mut y).map_err(|_| EvalError::OutsideSpan)?,
+            Trajectory::Encke(e) => {
+                let (x, u) = e.event(tau).map_err(|_| EvalError::OutsideSpan)?;
+                let earth = self.bodies.earth_state(x[0]).map_err(|_| EvalError::OutsideSpan)?;
+                y[0] = x[0];
+                y[4] = u[0];
+                for k in 0..3 {
+                    y[1 + k] = x[1 + k] + earth[k];
+                    y[5 + k] = u[1 + k] + earth[3 + k] * u[0];
+                }
+            }
+        }
         Ok(y)
     }
 
@@ -170,10 +242,17 @@ impl PerturbedWorldLine {
 
 impl WorldLine for PerturbedWorldLine {
     fn span(&self) -> (DD, DD) {
-        self.sat.t_span()
+        match &self.traj {
+            Trajectory::Direct(sat) => sat.t_span(),
+            Trajectory::Encke(e) => e.span(),
+        }
     }
 
     fn event(&self, tau: DD) -> Result<(Vec4, Vec4), EvalError> {
+        if let Trajectory::Encke(e) = &self.traj {
+            check_span(tau, self.span())?;
+            return e.event(tau).map_err(|_| EvalError::OutsideSpan);
+        }
         let y = self.raw_state(tau)?;
         self.geocentric(&y)
     }
@@ -185,6 +264,9 @@ impl WorldLine for PerturbedWorldLine {
     /// to double-double rounding of the refits, no four-velocity.
     fn position(&self, tau: DD) -> Result<Vec4, EvalError> {
         check_span(tau, self.span())?;
+        if let Trajectory::Encke(e) = &self.traj {
+            return e.position(tau).map_err(|_| EvalError::OutsideSpan);
+        }
         let y = match self.positions() {
             Some(p) => match p.eval(tau).ok_or(EvalError::OutsideSpan)? {
                 (y, true) => return Ok(y),
@@ -229,14 +311,17 @@ pub struct OrbitRun {
 /// origin and the world line subtracts x_E(t). GCRS: the state is already
 /// geocentric, so the world line sees an Earth that stays at the origin
 /// (the bodies' solution still gives the tidal field).
+/// `integrator`: Encke only with the paper's metric.
 pub fn integrate_satellite(
     bodies: Arc<BodiesSolution>,
     metric: Metric,
+    integrator: Integrator,
     case: Case,
     orbit: &CircularOrbit,
     periods: f64,
     rtol: f64,
 ) -> Result<OrbitRun, OrbitError> {
+    check_integrator(integrator, metric)?;
     check_rtol(rtol)?;
     check_orbit(orbit, periods)?;
     let nominal = NominalWorldLine::new(*orbit);
@@ -246,6 +331,9 @@ pub fn integrate_satellite(
         return Err(OrbitError::BodiesTooShort { need_t_m: need.to_f64(), have_t_m: bodies.t_span().1.to_f64() });
     }
     let start = Instant::now();
+    if integrator == Integrator::Encke {
+        return integrate_encke(bodies, case, nominal, tau_end, rtol, start);
+    }
     let (x0, u_nom) = nominal.eval(DD::ZERO);
     let xs = [x0[1], x0[2], x0[3]];
     let us = [u_nom[1], u_nom[2], u_nom[3]];
@@ -273,7 +361,7 @@ pub fn integrate_satellite(
     let stats = sat.stats;
     let wall_s = start.elapsed().as_secs_f64();
     Ok(OrbitRun {
-        line: Arc::new(PerturbedWorldLine::new(sat, frame)),
+        line: Arc::new(PerturbedWorldLine::new(Trajectory::Direct(sat), frame)),
         u0_minus_gamma: u0 - nominal.gamma,
         gamma: nominal.gamma,
         max_abs_constraint: max_c,
@@ -282,11 +370,50 @@ pub fn integrate_satellite(
     })
 }
 
+/// The integrator and the metric fit together.
+pub fn check_integrator(integrator: Integrator, metric: Metric) -> Result<(), OrbitError> {
+    if integrator == Integrator::Encke && metric != Metric::Paper {
+        return Err(OrbitError::EnckeNeedsPaperMetric(metric.name()));
+    }
+    Ok(())
+}
+
+/// The Encke route of `integrate_satellite` (paper metric): the constraint
+/// is evaluated in double-double on the reconstructed full states at the
+/// accepted steps, as the direct route does on its own.
+fn integrate_encke(
+    bodies: Arc<BodiesSolution>,
+    case: Case,
+    nominal: NominalWorldLine,
+    tau_end: DD,
+    rtol: f64,
+    start: Instant,
+) -> Result<OrbitRun, OrbitError> {
+    let run = encke::integrate(&bodies, case, nominal, tau_end, rtol).map_err(OrbitError::Integration)?;
+    let line = PerturbedWorldLine::new(Trajectory::Encke(Box::new(run.traj)), bodies.clone());
+    let geo = Geodesic::new(&bodies, case);
+    let max_c =
+        max_abs(line.step_times().into_iter().map(|tau| line.raw_state(tau).ok().and_then(|y| geo.constraint(&y))));
+    Ok(OrbitRun {
+        line: Arc::new(line),
+        u0_minus_gamma: run.u0 - nominal.gamma,
+        gamma: nominal.gamma,
+        max_abs_constraint: max_c,
+        stats: run.stats,
+        wall_s: start.elapsed().as_secs_f64(),
+    })
+}
+
 /// max |g(u,u) + 1| over the accepted steps (NaN if any is not finite).
 fn max_abs_constraint(sat: &Solution, constraint: impl Fn(&[DD]) -> Option<DD>) -> f64 {
+    max_abs((0..=sat.steps()).map(|i| constraint(sat.step_state(i))))
+}
+
+/// max |c| (NaN if any is None or not finite).
+fn max_abs(values: impl Iterator<Item = Option<DD>>) -> f64 {
     let mut max_c = 0.0f64;
-    for i in 0..=sat.steps() {
-        let c = constraint(sat.step_state(i)).map(|c| c.hi.abs()).unwrap_or(f64::NAN);
+    for v in values {
+        let c = v.map(|c| c.hi.abs()).unwrap_or(f64::NAN);
         max_c = if c.is_nan() { f64::NAN } else { max_c.max(c) };
     }
     max_c
@@ -298,13 +425,14 @@ fn max_abs_constraint(sat: &Solution, constraint: impl Fn(&[DD]) -> Option<DD>) 
 pub fn integrate_satellites(
     bodies: &Arc<BodiesSolution>,
     metric: Metric,
+    integrator: Integrator,
     case: Case,
     orbits: &[CircularOrbit],
     periods: f64,
     rtol: f64,
 ) -> Vec<Result<OrbitRun, OrbitError>> {
     use rayon::prelude::*;
-    orbits.par_iter().map(|o| integrate_satellite(bodies.clone(), metric, case, o, periods, rtol)).collect()
+    orbits.par_iter().map(|o| integrate_satellite(bodies.clone(), metric, integrator, case, o, periods, rtol)).collect()
 }
 
 #[cfg(test)]
@@ -330,7 +458,16 @@ mod tests {
             state_from_si([3.56109526e8, -1.66239168e8, -9.50690595e7], [436.58446182, 817.33308137, 276.70739487]);
         let t_end = bodies_t_end_m(&[orbit], 0.5);
         let bodies = Arc::new(BodiesSolution::integrate(&[(Body::Moon, moon)], t_end, 1e-20).unwrap());
-        let run = integrate_satellite(bodies, Metric::Paper, Case::parse("moon").unwrap(), &orbit, 0.5, 1e-20).unwrap();
+        let run = integrate_satellite(
+            bodies,
+            Metric::Paper,
+            Integrator::Direct,
+            Case::parse("moon").unwrap(),
+            &orbit,
+            0.5,
+            1e-20,
+        )
+        .unwrap();
         let line = &run.line;
         // inside every step of the positions table, of both kinds (here 166
         // geocentric steps and 18 that straddle a step of the Moon's
@@ -399,9 +536,16 @@ mod gcrs_tests {
         let t_end = bodies_t_end_m(&[orbit], 2.0);
         let bodies = Arc::new(BodiesSolution::integrate(&[], t_end, 1e-22).unwrap());
         let m = bodies.gm(0);
-        let run =
-            integrate_satellite(bodies, Metric::Gcrs { zonal: 2 }, Case::parse("earth").unwrap(), &orbit, 2.0, 1e-22)
-                .unwrap();
+        let run = integrate_satellite(
+            bodies,
+            Metric::Gcrs { zonal: 2 },
+            Integrator::Direct,
+            Case::parse("earth").unwrap(),
+            &orbit,
+            2.0,
+            1e-22,
+        )
+        .unwrap();
         assert!(run.max_abs_constraint < 1e-28, "constraint {:e}", run.max_abs_constraint);
         let e = radius_extrema(&run.line, DEFAULT_PER_STEP).unwrap();
         let (x, u) = NominalWorldLine::new(orbit).eval(DD::ZERO);

@@ -66,10 +66,9 @@ fn refine_root(line: &PerturbedWorldLine, mut a: DD, mut fa: DD, mut b: DD, mut 
 
 /// The bracketing grid: accepted step times, each step split `per_step` ways.
 pub fn sample_grid(line: &PerturbedWorldLine, per_step: usize) -> Vec<DD> {
-    let sol = line.solution();
     let (t0, t1) = line.span();
-    let mut times = Vec::with_capacity(sol.steps() * per_step.max(1) + 2);
-    let mut knots: Vec<DD> = (0..=sol.steps()).map(|i| sol.step_time(i)).collect();
+    let mut knots: Vec<DD> = line.step_times();
+    let mut times = Vec::with_capacity(knots.len() * per_step.max(1) + 2);
     if knots.first().map_or(true, |t| *t > t0) {
         knots.insert(0, t0);
     }
@@ -139,6 +138,7 @@ mod tests {
         let run = integrate_satellite(
             bodies,
             crate::dynamics::Metric::Paper,
+            crate::worldline::perturbed::Integrator::Direct,
             Case::parse("earth").unwrap(),
             &orbit,
             2.0,

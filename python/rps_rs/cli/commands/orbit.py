@@ -34,6 +34,14 @@ def register(sub) -> None:
         metavar="N",
         help="with --metric gcrs: add the EGM2008 zonal harmonics J3..JN (N in 2..6; default 2: none) to the Earth",
     )
+    p.add_argument(
+        "--integrator",
+        default="direct",
+        metavar="direct|encke",
+        help="direct: the full state in double-double (default); encke: with --metric paper, the deviation from "
+        "the nominal circle with float64 stages and a double-double state, same accuracy budget, ~5x faster "
+        "(--json then says integrator)",
+    )
     p.add_argument("--radius-km", type=float, default=None, help="replace the orbit radius (km)")
     p.add_argument("--periods", type=float, default=2.0, help="nominal proper-time periods (default 2)")
     p.add_argument("--epoch", default=None, help="ISO UTC epoch (default the preset's 2018-12-13T17:00:00)")
@@ -64,6 +72,7 @@ def run(args) -> int:
         spk=args.spk,
         metric=args.metric,
         zonal=args.zonal,
+        integrator=args.integrator,
     )
     note = CONSTRAINT_NOTE if args.metric == "paper" else GCRS_CONSTRAINT_NOTE
     out = res.summary(0)
@@ -79,6 +88,9 @@ def run(args) -> int:
             "constraint_note": note,
         }
     )
+    if args.integrator != "direct":
+        # only when chosen: the default output keeps the keys it always had
+        out["integrator"] = args.integrator
     if "moon" in res.core.body_names:
         # propagated geocentric Moon against the kernel over the span (after the timing)
         out["moon_vs_ephemeris_max_m"] = res.moon_vs_de421(n=49)["max_diff_m"]
