@@ -5,6 +5,11 @@ Not a test.  In one run, on Galileo satellite 1, case all, two periods:
 
 * rps-rs (double-double Verner 9(8) with dense output) at --rtol, and an
   rtol ladder showing the position error against rtol;
+* rps-rs with the Encke integrator (deviation from the nominal circle,
+  float64 stages, double-double state) at --encke-rtol, timed alternated
+  with the direct integration and heyoka real128 in one loop (issue 13:
+  target >= 10x heyoka real128 at <= 1e-10 m), and its 27-satellite
+  scaling (target <= 13.5x one satellite's time);
 * heyoka real128 (Taylor) at --heyoka-tol, the tolerance that reaches the
   same accuracy (heyoka's tolerance is relative to the largest state
   component, the time coordinate ~3e13 m);
@@ -25,7 +30,9 @@ exclude JIT compilation and set-up; the rps-rs rows are the whole Rust call
 ephemeris read.
 
 Usage (repository root, the extension built, the `reference` extra installed):
-    python benchmarks/bench_orbit.py [--rtol 1e-17] [--repeats 15] [--json out.json]
+    python benchmarks/bench_orbit.py [--rtol 1e-17] [--encke-rtol 1e-17] [--repeats 15] [--json out.json]
+
+`pairings(quick)` returns the issue-13 rows for the common benchmark runner.
 """
 
 from __future__ import annotations
@@ -88,10 +95,10 @@ def rps_errors(res, ref: dict) -> tuple[float, float]:
     return float(err2.sqrt()), float(abs(rng - ref_rng))
 
 
-def rps_once(terms, satellites, rtol: float):
+def rps_once(terms, satellites, rtol: float, integrator: str = "direct"):
     """One Rust call (bodies, satellites, extrema): (OrbitResult, wall_s, cpu_s)."""
     t0, c0 = time.perf_counter(), time.process_time()
-    core = _core.orbit_integrate(terms, CASE, 2.0, float(rtol), satellites=list(satellites))
+    core = _core.orbit_integrate(terms, CASE, 2.0, float(rtol), satellites=list(satellites), integrator=integrator)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     return OrbitResult(core, PRESET_EPOCH_UTC, None, wall), wall, cpu
 
@@ -127,6 +134,66 @@ def rps_vs_real128(terms, rtol: float, nominal, de421, ref, tol: str, repeats: i
     return summarize_rps(res, rps_walls), res, quad_row
 
 
+def encke_alternated(terms, nominal, de421, ref, rtol_direct: float, rtol_encke: float, tol: str, repeats: int):
+    """Encke, direct and heyoka real128 (one satellite), then Encke with 27 satellites and one, all in one loop."""
+    walls = {"encke": [], "direct": [], "real128": [], "encke27": [], "encke1": []}
+    res, final, steps = {}, None, 0
+    quad = runs.FpType("real128")
+    for _ in range(repeats):
+        for name, rtol in (("encke", rtol_encke), ("direct", rtol_direct)):
+            res[name], wall, cpu = rps_once(terms, [1], rtol, name)
+            walls[name].append((wall, cpu))
+        final, w, steps = runs.timed_final_state(CASE, nominal, de421, quad, tol=mp.mpf(tol), repeats=1)
+        walls["real128"].extend(w)
+        _, wall, cpu = rps_once(terms, range(1, 28), rtol_encke, "encke")
+        walls["encke27"].append((wall, cpu))
+        _, wall, cpu = rps_once(terms, [1], rtol_encke, "encke")
+        walls["encke1"].append((wall, cpu))
+    out = {k: timings._walls(v) for k, v in walls.items()}
+    for name in ("encke", "direct"):
+        pos, rng = rps_errors(res[name], ref)
+        s = res[name].summary(0)
+        out[name].update({"position_error_m": pos, "r_max_minus_r_min_error_m": rng, "steps": s["steps"]})
+    out["real128"].update({"position_error_m": float(runs.position_difference_m(final, ref["final"])), "steps": steps})
+    out["rtol"] = {"encke": rtol_encke, "direct": rtol_direct, "heyoka_tol": tol}
+    return out
+
+
+def pairing_rows(m: dict) -> list[dict]:
+    """The issue-13 rows from `encke_alternated`'s numbers."""
+    e, q = m["encke"], m["real128"]
+    ratio = q["wall_s"] / e["wall_s"]
+    scale = m["encke27"]["wall_s"] / m["encke1"]["wall_s"]
+    return [
+        {
+            "quantity": "orbit, Galileo 1 case all 2 periods: heyoka real128 (tol 3e-24) / rps-rs Encke, best wall",
+            "ours": f"{e['wall_s'] * 1e3:.2f} ms, {e['position_error_m']:.1e} m",
+            "peer": f"{q['wall_s'] * 1e3:.2f} ms, {q['position_error_m']:.1e} m",
+            "ratio": ratio,
+            "target": ">= 10x at <= 1e-10 m",
+            "met": bool(ratio >= 10.0 and e["position_error_m"] <= 1e-10),
+        },
+        {
+            "quantity": "27 Galileo satellites / 1 satellite, rps-rs Encke on 2 cores (cost ratio), best wall",
+            "ours": f"{m['encke27']['wall_s'] * 1e3:.2f} ms",
+            "peer": f"{m['encke1']['wall_s'] * 1e3:.2f} ms",
+            "ratio": scale,
+            "target": "<= 13.5x",
+            "met": bool(scale <= 13.5),
+        },
+    ]
+
+
+def pairings(quick: bool = False) -> list[dict]:
+    """Issue 13 targets 1 and 2, ours and heyoka real128 alternated in one process (best of N)."""
+    ref = load_reference()
+    de421 = model.de421_geocentric_states()
+    nominal = model.nominal_start(model.GALILEO_RADIUS_M, model.GALILEO_THETA_DEG)
+    terms = geocentric_states(PRESET_EPOCH_UTC).terms_km
+    rps_once(terms, [1], 1e-17, "encke")  # warm-up
+    return pairing_rows(encke_alternated(terms, nominal, de421, ref, 1e-17, 1e-17, "3e-24", 5 if quick else 15))
+
+
 def machine() -> str:
     cpu = "unknown CPU"
     try:
@@ -145,6 +212,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--rtol", type=float, default=1e-17, help="rps-rs rtol of the main row (default 1e-17)")
     ap.add_argument("--heyoka-tol", default="3e-24", help="heyoka real128 tolerance (default 3e-24)")
+    ap.add_argument("--encke-rtol", type=float, default=1e-17, help="rps-rs Encke rtol (default 1e-17)")
     ap.add_argument("--repeats", type=int, default=15)
     ap.add_argument("--json", default=None, help="also write the numbers to this file")
     args = ap.parse_args()
@@ -165,6 +233,7 @@ def main() -> int:
     pos, rng = rps_errors(res, ref)
     main_row.update({"rtol": args.rtol, "position_error_m": pos, "r_max_minus_r_min_error_m": rng})
     constellation, _ = time_rps(terms, range(1, 28), args.rtol, max(3, args.repeats // 3))
+    enc = encke_alternated(terms, nominal, de421, ref, args.rtol, args.encke_rtol, args.heyoka_tol, args.repeats)
     f64 = timings._float64_heyoka(nominal, de421, ref)
     dop = timings._scipy_dop853(nominal, de421, ref)
     load1 = os.getloadavg()[0]
@@ -237,8 +306,30 @@ def main() -> int:
         f"SciPy DOP853 / rps-rs: {dop['wall_s'] / main_row['wall_s']:.2f}x"
     )
     print(f"27 satellites / 1 satellite (rps-rs): {constellation['wall_s'] / main_row['wall_s']:.1f}x")
+    ee, ed, eq = enc["encke"], enc["direct"], enc["real128"]
+    print(f"\nIssue 13 (Encke), alternated in one loop, {args.repeats} rounds, best walls:\n")
+    print("| integrator | rtol / tol | best wall (ms) | median wall (ms) | position error (m) | steps |")
+    print("|---|---:|---:|---:|---:|---:|")
+    for name, row, tol in (
+        ("rps-rs Encke (float64 stages, DD state)", ee, args.encke_rtol),
+        ("rps-rs direct DD Verner 9(8)", ed, args.rtol),
+        ("heyoka real128 Taylor", eq, args.heyoka_tol),
+    ):
+        print(
+            f"| {name} | {tol} | {row['wall_s'] * 1e3:.2f} | {row['wall_median_s'] * 1e3:.2f} "
+            f"| {row['position_error_m']:.2e} | {row['steps']} |"
+        )
+    print(
+        f"\n27 satellites (Encke): {enc['encke27']['wall_s'] * 1e3:.2f} ms, one satellite "
+        f"{enc['encke1']['wall_s'] * 1e3:.2f} ms\n"
+    )
+    print("| quantity | ours | peer | ratio | target | met |")
+    print("|---|---|---|---:|---|---|")
+    for r in pairing_rows(enc):
+        print(f"| {r['quantity']} | {r['ours']} | {r['peer']} | {r['ratio']:.1f}x | {r['target']} | {r['met']} |")
     if args.json:
         out = {
+            "encke_alternated": enc,
             "machine": machine(),
             "load_average": [load0, load1],
             "command": " ".join(sys.argv),
