@@ -8,7 +8,8 @@ the 27 Galileo satellites in parallel. All lengths and times are metres
 ``(hi, lo)`` pairs.
 
 ``metric="gcrs"`` integrates the GCRS metric of IAU 2000 B1.3 instead
-(rust/src/dynamics/gcrs.rs), in geocentric coordinates.
+(rust/src/dynamics/gcrs.rs), in geocentric coordinates; ``zonal`` and
+``bodies`` add EGM2008 harmonics and further bodies (:mod:`.metric`).
 
 ``integrator="encke"`` integrates, in the paper's metric, the deviation from
 the nominal circular world line with float64 stages and a double-double
@@ -16,7 +17,7 @@ state (rust/src/worldline/encke.rs) instead of the full state in
 double-double: about 5x faster, the same model and accuracy budget
 (docs/design.md, "Encke integration").
 
-Raises ValueError for bad arguments (unknown case, metric, integrator, constellation or
+Raises ValueError for bad arguments (unknown case, metric, integrator, body, constellation or
 satellite; a satellite repeated or not an integer; circular orbits that are
 not 4 finite numbers; radius not finite or <= R_earth; rtol outside 1e-28..1e-12;
 periods outside (0, 100]; epoch outside the ephemeris) and
@@ -32,11 +33,13 @@ import numpy as np
 from .. import _core
 from ..constants import C_M_S
 from ..dd import format_decimal, to_float
-from .ephemeris import PRESET_EPOCH_UTC, Ephemeris, geocentric_states
+from .ephemeris import PRESET_EPOCH_UTC, Ephemeris, geocentric_states, planet_terms
+from .metric import MAX_ZONAL, METRICS, metric_choice
 
 __all__ = [
     "CASES",
     "METRICS",
+    "MAX_ZONAL",
     "INTEGRATORS",
     "GCRS_CONSTRAINT_NOTE",
     "DEFAULT_RTOL",
@@ -49,12 +52,6 @@ __all__ = [
 
 #: The paper's six perturbation cases.
 CASES = ("earth", "moon", "sun", "moon+sun", "j2", "all")
-#: Highest zonal degree of the GCRS metric's Earth (EGM2008 J3..J6; rust/src/constants.rs).
-MAX_ZONAL = 6
-#: The metrics of the satellites' geodesics: the paper's g = eta + phi delta (default) and the
-#: GCRS metric of IAU 2000 Resolution B1.3 (Soffel et al. 2003), Earth monopole + J2, the exact
-#: tidal potential of the Moon and the Sun, the Earth's gravitomagnetic potential.
-METRICS = ("paper", "gcrs")
 #: Default relative tolerance. Measured by convergence against rtol 1e-25
 #: (docs/design.md, "Satellite world lines"): the position error at tau_end
 #: after two periods is ~5.9e-12 m for Galileo (every case), 1.0e-11 m at
@@ -322,6 +319,7 @@ def integrate_orbits(
     prograde: bool = False,
     metric: str = "paper",
     zonal: int = 2,
+    bodies=(),
     integrator: str = "direct",
 ) -> OrbitResult:
     """Integrate perturbed satellites (geodesics of the paper's or the GCRS metric) and measure R(tau).
@@ -355,6 +353,11 @@ def integrate_orbits(
     zonal : int, optional
         With ``metric="gcrs"``: the highest zonal degree N in 2..6; J3..JN of EGM2008 (Pavlis et al.
         2012, tide-free, reference radius 6378136.3 m) are added to the case's Earth (default 2: none).
+    bodies : str or sequence of str, optional
+        Bodies added to the case's perturbers (:data:`~rps_rs.worldlines.metric.BODIES`: moon, sun,
+        venus, mars, jupiter; comma-separated in a string), integrated with the others from the kernel's
+        states at the epoch (always moving); venus, mars and jupiter with ``metric="gcrs"`` only, where
+        every body enters through its exact tidal potential. Default none.
     integrator : {"direct", "encke"}, optional
         :data:`INTEGRATORS`: the full state in double-double (default), or with ``metric="paper"`` the
         deviation from the nominal circle (Encke) with float64 stages and a double-double state, the
@@ -373,17 +376,12 @@ def integrate_orbits(
     RuntimeError
         If an integration fails.
     """
-    if not isinstance(metric, str) or metric not in METRICS:
-        raise ValueError(f"unknown metric {metric!r}: valid {', '.join(METRICS)}")
-    if isinstance(zonal, bool) or not isinstance(zonal, (int, np.integer)) or not 2 <= int(zonal) <= MAX_ZONAL:
-        raise ValueError(f"zonal degree {zonal!r} invalid: valid 2..{MAX_ZONAL}")
-    if int(zonal) > 2 and metric != "gcrs":
-        raise ValueError(f"zonal degree {zonal}: the EGM2008 zonal terms are available with metric 'gcrs' only")
+    choice = metric_choice(metric, zonal, bodies)
     if not isinstance(integrator, str) or integrator not in INTEGRATORS:
         raise ValueError(f"unknown integrator {integrator!r}: valid {', '.join(INTEGRATORS)}")
-    if integrator == "encke" and metric != "paper":
+    if integrator == "encke" and choice.metric != "paper":
         raise ValueError(
-            f"integrator 'encke' with metric '{metric}' invalid: the Encke integrator is available with metric "
+            f"integrator 'encke' with metric '{choice.metric}' invalid: the Encke integrator is available with metric "
             "'paper' only"
         )
     sats = None if satellites is None else _satellite_numbers(satellites, constellation)
@@ -393,6 +391,9 @@ def integrate_orbits(
     if radius_m is not None:
         radius_m = _number("radius_m", radius_m, "finite radius > R_earth = 6378137 m")
     terms = geocentric_states(epoch, spk).terms_km
+    planets = [b for b in choice.bodies if b not in ("moon", "sun")]
+    if planets:
+        terms = np.concatenate([terms, planet_terms(planets, epoch, spk)])
     start = time.perf_counter()
     core = _core.orbit_integrate(
         terms,
@@ -404,8 +405,9 @@ def integrate_orbits(
         circular=circ,
         radius_m=radius_m,
         prograde=bool(prograde),
-        metric=metric,
-        zonal=int(zonal),
+        metric=choice.metric,
+        zonal=choice.zonal,
+        bodies=list(choice.bodies) or None,
         integrator=integrator,
     )
     wall = time.perf_counter() - start
@@ -466,13 +468,14 @@ def perturbed_worldlines(
     prograde=False,
     metric="paper",
     zonal=2,
+    bodies=(),
     integrator="direct",
 ):
     """Geocentric perturbed world lines of ``satellites``, for positioning.
 
     Parameters
     ----------
-    satellites, case, constellation, epoch, periods, rtol, radius_m, spk, prograde, metric, zonal, integrator
+    satellites, case, constellation, epoch, periods, rtol, radius_m, spk, prograde, metric, zonal, bodies, integrator
         As :func:`integrate_orbits`.
 
     Returns
@@ -486,5 +489,18 @@ def perturbed_worldlines(
         As :func:`integrate_orbits`.
     """
     return integrate_orbits(
-        satellites, case, constellation, epoch, periods, rtol, radius_m, None, spk, prograde, metric, zonal, integrator
+        satellites,
+        case,
+        constellation,
+        epoch,
+        periods,
+        rtol,
+        radius_m,
+        None,
+        spk,
+        prograde,
+        metric,
+        zonal,
+        bodies,
+        integrator,
     ).worldlines()

@@ -5,11 +5,15 @@
 //!
 //! Units c = 1: t and positions in metres, velocities v/c, GM in metres
 //! (GM/c^2). The Earth starts at the origin at rest; the Moon and the Sun
-//! (only those switched on) start from their geocentric ephemeris states.
+//! (only those switched on; with the GCRS metric also Venus and the Mars and
+//! Jupiter systems) start from their geocentric ephemeris states.
 //! With no body besides the Earth there is nothing to integrate: the Earth
 //! stays at the origin for every t.
 
-use crate::constants::{gm_m, C_M_S, GM_EARTH_M3_S2, GM_MOON_M3_S2, GM_SUN_M3_S2};
+use crate::constants::{
+    gm_m, C_M_S, GM_EARTH_M3_S2, GM_JUPITER_SYSTEM_M3_S2, GM_MARS_SYSTEM_M3_S2, GM_MOON_M3_S2, GM_SUN_M3_S2,
+    GM_VENUS_M3_S2,
+};
 use crate::dd::DD;
 use crate::dynamics::body_positions::PositionTable;
 use crate::dynamics::relative_table::RelativeTable;
@@ -17,24 +21,48 @@ use crate::rk::{integrate, OdeSystem, RkError, RkOptions, RkStats, Solution};
 use std::ops::Range;
 use std::sync::OnceLock;
 
-/// At most Earth, Moon, Sun.
-pub const MAX_BODIES: usize = 3;
+/// At most Earth, Moon, Sun, Venus, Mars, Jupiter.
+pub const MAX_BODIES: usize = 6;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Body {
     Earth,
     Moon,
     Sun,
+    /// Venus (the planet).
+    Venus,
+    /// The Mars system (barycentre, GM of the system).
+    Mars,
+    /// The Jupiter system (barycentre, GM of the system).
+    Jupiter,
 }
 
+/// The bodies `--bodies` may name beyond the Earth, in state order.
+pub const BODY_NAMES: [&str; 5] = ["moon", "sun", "venus", "mars", "jupiter"];
+
 impl Body {
-    /// GM / c^2 in metres (preset values).
+    /// GM / c^2 in metres (preset values for the Earth, Moon and Sun; DE440's for the planets).
     pub fn gm_m(self) -> DD {
         gm_m(match self {
             Body::Earth => GM_EARTH_M3_S2,
             Body::Moon => GM_MOON_M3_S2,
             Body::Sun => GM_SUN_M3_S2,
+            Body::Venus => GM_VENUS_M3_S2,
+            Body::Mars => GM_MARS_SYSTEM_M3_S2,
+            Body::Jupiter => GM_JUPITER_SYSTEM_M3_S2,
         })
+    }
+
+    /// The body of a `BODY_NAMES` entry.
+    pub fn parse(name: &str) -> Option<Body> {
+        match name {
+            "moon" => Some(Body::Moon),
+            "sun" => Some(Body::Sun),
+            "venus" => Some(Body::Venus),
+            "mars" => Some(Body::Mars),
+            "jupiter" => Some(Body::Jupiter),
+            _ => None,
+        }
     }
 }
 
@@ -151,7 +179,7 @@ impl BodiesSolution {
         self.relative.get_or_init(|| self.sol.as_ref().and_then(|s| RelativeTable::build(s, self.n_bodies()))).as_ref()
     }
 
-    /// Number of propagated bodies, the Earth included (1..=3).
+    /// Number of propagated bodies, the Earth included (1..=MAX_BODIES).
     pub fn n_bodies(&self) -> usize {
         self.bodies.len()
     }
@@ -213,6 +241,17 @@ impl BodiesSolution {
         let mut out = [DD::ZERO; 3 * MAX_BODIES];
         match &self.table {
             Some(tab) => tab.eval_into(t, &mut out[..3 * self.n_bodies()]).then_some(out),
+            None => (t >= DD::ZERO && t <= self.t_end).then_some(out),
+        }
+    }
+
+    /// Velocities dx/dt (v/c) of every body in float64 at coordinate time t,
+    /// from the positions table's derivative (zero without bodies); None
+    /// outside the span.
+    pub fn velocities_f64(&self, t: DD) -> Option<[f64; 3 * MAX_BODIES]> {
+        let mut out = [0.0; 3 * MAX_BODIES];
+        match &self.table {
+            Some(tab) => tab.velocities_f64(t, &mut out[..3 * self.n_bodies()]).then_some(out),
             None => (t >= DD::ZERO && t <= self.t_end).then_some(out),
         }
     }
@@ -338,6 +377,20 @@ mod tests {
                 }
             }
         }
+        // oracle: the engine's dense-output velocities; the table's derivative in float64, budget
+        // 1e-12 of |v| (float64 Horner on the refit ~1e-15; the refit's derivative ~1e-19 m / h)
+        for i in 0..=41 {
+            let t = DD::from_f64(3e13 * i as f64 / 41.0);
+            let (full, v) = (b.state(t).unwrap(), b.velocities_f64(t).unwrap());
+            for body in 0..3 {
+                let scale = (0..3).map(|k| full[6 * body + 3 + k].hi.abs()).fold(1e-12, f64::max);
+                for k in 0..3 {
+                    let d = (v[3 * body + k] - full[6 * body + 3 + k].hi).abs();
+                    assert!(d < 1e-12 * scale, "t {} body {body} v{k}: {d:e} of {scale:e}", t.hi);
+                }
+            }
+        }
+        assert!(b.velocities_f64(DD::from_f64(3.1e13)).is_none());
         assert!(b.positions(DD::from_f64(3.1e13)).is_none());
         assert!(b.earth_position(DD::from_f64(3.1e13)).is_none());
     }

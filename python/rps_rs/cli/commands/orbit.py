@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+from .metric_args import add_metric, choice
+
 
 def register(sub) -> None:
     p = sub.add_parser(
@@ -20,20 +22,7 @@ def register(sub) -> None:
     p.add_argument("--satellite", type=int, default=1, help="satellite number (galileo 1..27, gps 1..24); default 1")
     p.add_argument("--constellation", choices=["galileo", "gps"], default="galileo")
     p.add_argument("--case", default="all", help="earth|moon|sun|moon+sun|j2|all (default all)")
-    p.add_argument(
-        "--metric",
-        default="paper",
-        metavar="paper|gcrs",
-        help="paper: the paper's g = eta + phi delta (default); gcrs: the GCRS metric of IAU 2000 B1.3 "
-        "(Earth monopole + J2, exact tidal Moon/Sun, Earth spin), geocentric coordinates",
-    )
-    p.add_argument(
-        "--zonal",
-        type=int,
-        default=2,
-        metavar="N",
-        help="with --metric gcrs: add the EGM2008 zonal harmonics J3..JN (N in 2..6; default 2: none) to the Earth",
-    )
+    add_metric(p)
     p.add_argument(
         "--integrator",
         default="direct",
@@ -61,6 +50,7 @@ def run(args) -> int:
     if args.plot is not None and not args.plot.lower().endswith((".png", ".pdf")):
         raise ValueError(f"--plot {args.plot!r}: valid file names end in .png or .pdf")
     radius_m = None if args.radius_km is None else args.radius_km * 1000.0
+    metric = choice(args)
     res = integrate_orbits(
         [args.satellite],
         case=args.case,
@@ -70,8 +60,7 @@ def run(args) -> int:
         rtol=rtol,
         radius_m=radius_m,
         spk=args.spk,
-        metric=args.metric,
-        zonal=args.zonal,
+        **metric.kwargs(),
         integrator=args.integrator,
     )
     note = CONSTRAINT_NOTE if args.metric == "paper" else GCRS_CONSTRAINT_NOTE
@@ -88,6 +77,8 @@ def run(args) -> int:
             "constraint_note": note,
         }
     )
+    if metric.bodies:
+        out["bodies"] = list(metric.bodies)
     if args.integrator != "direct":
         # only when chosen: the default output keeps the keys it always had
         out["integrator"] = args.integrator
