@@ -14,8 +14,6 @@ rtol: <= 3.1e-11 m (Galileo), 3.5e-11 m, 5.1e-10 m, 3.2e-9 m
 (docs/design.md, "Encke integration").
 """
 
-import json
-import os
 from decimal import Decimal, getcontext
 
 import numpy as np
@@ -24,29 +22,15 @@ import pytest
 from rps_rs import _core
 from rps_rs.worldlines.ephemeris import PRESET_EPOCH_UTC, geocentric_states
 from rps_rs.worldlines.orbits import integrate_orbits
+from test_orbit_vs_heyoka import RADIUS_M, _dd, _load, _pairs  # the reference's loaders, shared
 
 getcontext().prec = 50
-REF = os.path.join(os.path.dirname(__file__), "reference_data", "heyoka_orbits.json")
-RADIUS_M = {"galileo": None, "r50000km": 5e7, "r100000km": 1e8, "r150000km": 1.5e8}
 POSITION_BUDGET_M = {
     "galileo": Decimal("1e-10"),
     "r50000km": Decimal("1e-10"),
     "r100000km": Decimal("1e-9"),
     "r150000km": Decimal("5e-9"),
 }
-
-
-def _load():
-    with open(REF) as f:
-        return json.load(f)
-
-
-def _pairs():
-    return [(orbit, case) for orbit, o in _load()["orbits"].items() for case in o["cases"]]
-
-
-def _dd(p):
-    return Decimal(float(p[0])) + Decimal(float(p[1]))
 
 
 @pytest.mark.parametrize("orbit, case", _pairs())
