@@ -11,7 +11,13 @@ the 27 Galileo satellites in parallel. All lengths and times are metres
 (rust/src/dynamics/gcrs.rs), in geocentric coordinates; ``zonal`` and
 ``bodies`` add EGM2008 harmonics and further bodies (:mod:`.metric`).
 
-Raises ValueError for bad arguments (unknown case, metric, body, constellation or
+``integrator="encke"`` integrates, in the paper's metric, the deviation from
+the nominal circular world line with float64 stages and a double-double
+state (rust/src/worldline/encke.rs) instead of the full state in
+double-double: about 5x faster, the same model and accuracy budget
+(docs/design.md, "Encke integration").
+
+Raises ValueError for bad arguments (unknown case, metric, integrator, body, constellation or
 satellite; a satellite repeated or not an integer; circular orbits that are
 not 4 finite numbers; radius not finite or <= R_earth; rtol outside 1e-28..1e-12;
 periods outside (0, 100]; epoch outside the ephemeris) and
@@ -34,6 +40,7 @@ __all__ = [
     "CASES",
     "METRICS",
     "MAX_ZONAL",
+    "INTEGRATORS",
     "GCRS_CONSTRAINT_NOTE",
     "DEFAULT_RTOL",
     "OrbitResult",
@@ -51,6 +58,9 @@ CASES = ("earth", "moon", "sun", "moon+sun", "j2", "all")
 #: 5e4 km and 5.5e-11 m at 1.5e5 km, so <= 1e-10 m everywhere in the paper;
 #: rtol 1e-17 would give 5.4e-11 m for Galileo but 5e-10 m at 1.5e5 km.
 DEFAULT_RTOL = 1e-18
+#: How the geodesics are integrated: the full state in double-double (default) or, in the paper's
+#: metric, the Encke deviation from the nominal circle with float64 stages and a double-double state.
+INTEGRATORS = ("direct", "encke")
 #: What g(u,u) + 1 does in this model (said in every output).
 CONSTRAINT_NOTE = (
     "g(u,u)+1 is not conserved beyond ~1e-11 with the Sun on: the paper's metric "
@@ -102,6 +112,11 @@ class OrbitResult:
 
     def __len__(self) -> int:
         return len(self.core)
+
+    @property
+    def integrator(self) -> str:
+        """How the geodesics were integrated: ``'direct'`` or ``'encke'``."""
+        return self.core.integrator
 
     @property
     def labels(self) -> list:
@@ -305,6 +320,7 @@ def integrate_orbits(
     metric: str = "paper",
     zonal: int = 2,
     bodies=(),
+    integrator: str = "direct",
 ) -> OrbitResult:
     """Integrate perturbed satellites (geodesics of the paper's or the GCRS metric) and measure R(tau).
 
@@ -342,6 +358,10 @@ def integrate_orbits(
         venus, mars, jupiter; comma-separated in a string), integrated with the others from the kernel's
         states at the epoch (always moving); venus, mars and jupiter with ``metric="gcrs"`` only, where
         every body enters through its exact tidal potential. Default none.
+    integrator : {"direct", "encke"}, optional
+        :data:`INTEGRATORS`: the full state in double-double (default), or with ``metric="paper"`` the
+        deviation from the nominal circle (Encke) with float64 stages and a double-double state, the
+        same model within the same error budget at a fraction of the cost.
 
     Returns
     -------
@@ -357,6 +377,13 @@ def integrate_orbits(
         If an integration fails.
     """
     choice = metric_choice(metric, zonal, bodies)
+    if not isinstance(integrator, str) or integrator not in INTEGRATORS:
+        raise ValueError(f"unknown integrator {integrator!r}: valid {', '.join(INTEGRATORS)}")
+    if integrator == "encke" and choice.metric != "paper":
+        raise ValueError(
+            f"integrator 'encke' with metric '{choice.metric}' invalid: the Encke integrator is available with metric "
+            "'paper' only"
+        )
     sats = None if satellites is None else _satellite_numbers(satellites, constellation)
     circ = None if circular is None else _circular_orbits(circular)
     periods = _number("periods", periods, "0 < periods <= 100")
@@ -381,6 +408,7 @@ def integrate_orbits(
         metric=choice.metric,
         zonal=choice.zonal,
         bodies=list(choice.bodies) or None,
+        integrator=integrator,
     )
     wall = time.perf_counter() - start
     return OrbitResult(core, epoch, spk, wall)
@@ -441,12 +469,13 @@ def perturbed_worldlines(
     metric="paper",
     zonal=2,
     bodies=(),
+    integrator="direct",
 ):
     """Geocentric perturbed world lines of ``satellites``, for positioning.
 
     Parameters
     ----------
-    satellites, case, constellation, epoch, periods, rtol, radius_m, spk, prograde, metric, zonal, bodies
+    satellites, case, constellation, epoch, periods, rtol, radius_m, spk, prograde, metric, zonal, bodies, integrator
         As :func:`integrate_orbits`.
 
     Returns
@@ -460,5 +489,18 @@ def perturbed_worldlines(
         As :func:`integrate_orbits`.
     """
     return integrate_orbits(
-        satellites, case, constellation, epoch, periods, rtol, radius_m, None, spk, prograde, metric, zonal, bodies
+        satellites,
+        case,
+        constellation,
+        epoch,
+        periods,
+        rtol,
+        radius_m,
+        None,
+        spk,
+        prograde,
+        metric,
+        zonal,
+        bodies,
+        integrator,
     ).worldlines()
