@@ -27,6 +27,12 @@
       solver, which is handed the emission events.
 3. Nside 256 map (786 432 users): wall time and peak resident memory,
    measured in a child process so that the figure is that run's alone.
+
+``pairings(quick)`` gives the runner's rows (``python -m benchmarks``) for
+issue 13's targets 3 and 4: pairing a at Nside 16 and 64, alternated with
+the numpy pipeline; the map's time per user at Nside 256 against Nside 64
+(the same kernel, alternated, world lines built once); the peak resident
+memory of ``rps-rs map --nside 256`` in a child process.
 """
 
 from __future__ import annotations
@@ -38,6 +44,7 @@ import platform
 import resource
 import subprocess
 import sys
+import tempfile
 import time
 
 import healpy as hp
@@ -48,6 +55,11 @@ from rps_rs.maps.solvers import RealSolvers
 from rps_rs.positioning.emission import emission_coordinates
 from rps_rs.positioning.location import locate, locate_events
 from rps_rs.positioning.u_error import u_errors
+
+try:  # as part of the package (python -m benchmarks) or as a script
+    from .timing import alternated, row, speedup_row
+except ImportError:
+    from timing import alternated, row, speedup_row  # type: ignore[no-redef]
 
 C = 299_792_458.0
 GM_EARTH_M3_S2 = 3.986004418e14
@@ -273,6 +285,85 @@ def nside256_child(radius_m: float) -> None:
             }
         )
     )
+
+
+#: Users' radius of the runner's pairings, km (the map default of the paper's Fig. 6 runs).
+PAIRING_RADIUS_KM = 15_000.0
+GIB = 2**30
+
+
+def xt_tx_pairing(nside: int, repeats: int, nominal) -> dict:
+    """Pairing a at ``nside``: our double-double XT + TX against numpy float64 Newton XT + Bancroft."""
+    ev = paper_users(nside, PAIRING_RADIUS_KM * 1e3)
+    truth64 = ev[..., 0] + ev[..., 1]
+    circles = CirclesF64(SATS)
+
+    def ours():
+        xt = emission_coordinates(ev, nominal)
+        return locate(xt.tau, nominal, choose="nearest", reference=ev)
+
+    def peer():
+        return bancroft_f64(xt_f64(truth64, circles), truth64)
+
+    t_ours, t_peer = alternated(ours, peer, repeats)
+    # the same work: both reach the true events (ours to ~1e-18 m, numpy to ~1e-2 m)
+    err = np.nanmedian(error_dd_m(ours().event, ev))
+    if not err < 1e-9:
+        raise RuntimeError(f"Nside {nside}: our XT + TX misses the true events by {err:.3g} m (median)")
+    return speedup_row(f"XT + TX per user, Nside {nside} (pairing a)", t_ours, t_peer, len(ev), "us", 3.0)
+
+
+def map_scaling_pairing(small: int, large: int, repeats: int) -> dict:
+    """The U-error map kernel's time per user at Nside ``large`` over Nside ``small`` (cost ratio, alternated)."""
+    nominal, other = world_lines()
+    ev_s = paper_users(small, PAIRING_RADIUS_KM * 1e3)
+    ev_l = paper_users(large, PAIRING_RADIUS_KM * 1e3)
+    t_l, t_s = alternated(lambda: u_errors(ev_l, nominal, other), lambda: u_errors(ev_s, nominal, other), repeats)
+    per_l, per_s = t_l / len(ev_l), t_s / len(ev_s)
+    ratio = per_l / per_s
+    quantity = f"U-error map time per user, Nside {large} / Nside {small} (ours/peer)"
+    return row(
+        quantity,
+        f"{per_l * 1e6:.3g} us (Nside {large})",
+        f"{per_s * 1e6:.3g} us (Nside {small})",
+        ratio,
+        "≤ 1.2×",
+        ratio <= 1.2,
+    )
+
+
+def map_memory_pairing(nside: int) -> dict:
+    """Peak resident memory of ``rps-rs map --nside N`` (the whole command, files written) in a child process."""
+    with tempfile.TemporaryDirectory() as out:
+        code = (
+            "import json, resource, sys\n"
+            "from rps_rs.cli import main\n"
+            "try:\n    main(sys.argv[1:])\nexcept SystemExit:\n    pass\n"
+            "print(json.dumps(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss))\n"
+        )
+        args = ["map", "--satellites", ",".join(map(str, SATS)), "--t-hours", "19"]
+        args += ["--radius-km", str(PAIRING_RADIUS_KM), "--nside", str(nside), "--no-progress", "--out", out]
+        t0 = time.perf_counter()
+        r = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, check=True)
+        wall = time.perf_counter() - t0
+    rss = int(r.stdout.strip().splitlines()[-1]) * 1024
+    quantity = f"peak resident memory, rps-rs map --nside {nside} (ours/limit)"
+    return row(
+        quantity, f"{rss / 2**20:.0f} MiB ({wall:.1f} s wall)", "1024 MiB (limit)", rss / GIB, "≤ 1×", rss <= GIB
+    )
+
+
+def pairings(quick: bool = False) -> list[dict]:
+    """Issue 13 targets 3 and 4 as runner rows (quick: Nside 16 and a Nside 64 / 16 map, few repeats)."""
+    repeats = 3 if quick else 15
+    nominal, _ = world_lines()
+    rows = [xt_tx_pairing(16, repeats, nominal)]
+    if not quick:
+        rows.append(xt_tx_pairing(64, max(3, repeats // 3), nominal))
+    small, large = (16, 64) if quick else (64, 256)
+    rows.append(map_scaling_pairing(small, large, 2 if quick else 3))
+    rows.append(map_memory_pairing(large))
+    return rows
 
 
 def main() -> None:

@@ -19,6 +19,8 @@ __all__ = [
     "target_has_fma",
     "rayon_threads",
     "cpu_features",
+    "set_simd",
+    "simd_lanes",
     "dd_add",
     "dd_sub",
     "dd_mul",
@@ -59,6 +61,8 @@ _FixOut = tuple[_F64, _F64, NDArray[np.bool_], _I8, _I8]
 
 def rayon_threads() -> int: ...
 def cpu_features() -> dict[str, bool]: ...
+def simd_lanes() -> int: ...
+def set_simd(on: bool) -> None: ...
 
 # double-double arithmetic over (N, 2) arrays (rust/src/py/dd.rs)
 def dd_add(a: _F64, b: _F64) -> _F64: ...

@@ -17,8 +17,10 @@ def collect_info() -> dict:
         for FMA (false for the portable wheel); ``cpu_fma``, ``cpu_avx2`` and
         ``cpu_avx512f``, the features detected on this CPU at run time, which
         the kernels dispatch on (FMA copies of the double-double kernels,
-        AVX2 lanes in the perturbed positions table; AVX-512F is reported,
-        no kernel uses it yet); rayon's thread count and ``RAYON_NUM_THREADS``.
+        AVX2 lanes in the perturbed positions table, users in 8 AVX-512 or
+        4 AVX2 lanes in XT and TX); ``simd_lanes``, the lane count XT and TX
+        use now (1: the scalar code, e.g. with ``RPS_RS_SIMD=0``); rayon's
+        thread count and ``RAYON_NUM_THREADS``.
     """
     import numpy
 
@@ -38,6 +40,7 @@ def collect_info() -> dict:
         "rust_build_profile": _core.build_profile,
         "rust_fma": bool(_core.target_has_fma),
         **{f"cpu_{name}": bool(on) for name, on in sorted(_core.cpu_features().items())},
+        "simd_lanes": int(_core.simd_lanes()),
         "threads": int(_core.rayon_threads()),
         "RAYON_NUM_THREADS": os.environ.get("RAYON_NUM_THREADS", ""),
     }

@@ -12,8 +12,9 @@
 //! operators), div.rs (the divisions), explog.rs (exp, ln, ldexp), trig.rs
 //! (sin_cos, atan2), trig_table.rs (sin_cos below 1e5 rad), fma_path.rs
 //! (products with FMA, the dispatch macro), simd4.rs (four DDs in AVX2
-//! lanes), cpu.rs (run-time CPU-feature detection, which picks the FMA and
-//! AVX2 copies), sample.rs (deterministic operands for tests/timing).
+//! lanes), lanes.rs (DDs in 4 AVX2 or 8 AVX-512 lanes, one value per lane,
+//! bit for bit the scalar operations), cpu.rs (run-time CPU-feature
+//! detection, which picks the FMA, AVX2 and AVX-512 copies), sample.rs (deterministic operands for tests/timing).
 //! This module depends on nothing else in the crate.
 //!
 //! Non-finite values: NaN in gives NaN out; inf in gives inf or NaN as in
@@ -26,10 +27,12 @@ mod div;
 pub mod eft;
 mod explog;
 pub mod fma_path;
+pub mod lanes;
 mod ops;
 mod sample;
 pub mod simd4;
 mod trig;
+pub mod trig_lanes;
 mod trig_table;
 
 pub use div::div_dd_alg17;

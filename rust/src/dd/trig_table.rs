@@ -28,26 +28,26 @@ use super::DD;
 use std::sync::OnceLock;
 
 /// pi/256 in four parts (the pi/2 parts of trig.rs divided by 128, exact).
-const PI256: [f64; 4] = [PIO2[0] / 128.0, PIO2[1] / 128.0, PIO2[2] / 128.0, PIO2[3] / 128.0];
-const INV_PI256: f64 = 256.0 / std::f64::consts::PI;
+pub(super) const PI256: [f64; 4] = [PIO2[0] / 128.0, PIO2[1] / 128.0, PIO2[2] / 128.0, PIO2[3] / 128.0];
+pub(super) const INV_PI256: f64 = 256.0 / std::f64::consts::PI;
 /// Largest |m| of the fast path (|x| < 2^23 pi/256 ~ 1.03e5 rad).
 pub(super) const FAST_MAX_M: f64 = 8_388_608.0;
 /// Below this |b| with j = 0 the result is next to a zero: general path.
-const NEAR_ZERO: f64 = 1e-9;
+pub(super) const NEAR_ZERO: f64 = 1e-9;
 
 /// 1/3!, 1/5! (signed) and 1/2!, 1/4! as double-doubles (mpmath, 60 digits).
-const S1: DD = DD { hi: -0.16666666666666666, lo: -9.25185853854297e-18 };
-const S2: DD = DD { hi: 0.008333333333333333, lo: 1.1564823173178714e-19 };
-const C1: DD = DD { hi: -0.5, lo: 0.0 };
-const C2: DD = DD { hi: 0.041666666666666664, lo: 2.3129646346357427e-18 };
+pub(super) const S1: DD = DD { hi: -0.16666666666666666, lo: -9.25185853854297e-18 };
+pub(super) const S2: DD = DD { hi: 0.008333333333333333, lo: 1.1564823173178714e-19 };
+pub(super) const C1: DD = DD { hi: -0.5, lo: 0.0 };
+pub(super) const C2: DD = DD { hi: 0.041666666666666664, lo: 2.3129646346357427e-18 };
 /// -1/7!, 1/9!, -1/11! and -1/6!, 1/8!, -1/10! in float64.
-const SF: [f64; 3] = [-1.984126984126984e-4, 2.7557319223985893e-6, -2.505210838544172e-8];
-const CF: [f64; 3] = [-1.388888888888889e-3, 2.48015873015873e-5, -2.755731922398589e-7];
+pub(super) const SF: [f64; 3] = [-1.984126984126984e-4, 2.7557319223985893e-6, -2.505210838544172e-8];
+pub(super) const CF: [f64; 3] = [-1.388888888888889e-3, 2.48015873015873e-5, -2.755731922398589e-7];
 
 /// (sin, cos)(j pi/256), j = 0..=64 (|node| <= pi/4, so neither series
 /// cancels), from the Taylor series of the node formed as the reduction
 /// forms m (c0 + c1 + c2) (28 terms: truncation < 1e-40).
-fn table() -> &'static [(DD, DD); 65] {
+pub(super) fn table() -> &'static [(DD, DD); 65] {
     static T: OnceLock<[(DD, DD); 65]> = OnceLock::new();
     T.get_or_init(|| {
         std::array::from_fn(|j| {

@@ -83,6 +83,14 @@ pub struct UError {
 /// choosing the admissible root nearest the true event.
 pub fn u_error(event: &Vec4, xt_lines: &Lines, tx_lines: &Lines) -> UError {
     let ems: [Emission; 4] = std::array::from_fn(|a| emission_time(xt_lines[a], event));
+    u_error_from(event, &ems, |tau| fix_from(emission_positions(tx_lines, tau), &RootRule::Nearest(*event)))
+}
+
+/// `u_error` from the four XT solves `ems` at `event`; `fix(tau)` is TX
+/// from their proper times (called only when all four succeeded), i.e.
+/// `fix_from(emission_positions(tx_lines, tau), &RootRule::Nearest(*event))`
+/// however the caller computes it (`lanes::u_errors`: in SIMD lanes).
+pub fn u_error_from(event: &Vec4, ems: &[Emission; 4], fix: impl FnOnce(&[DD; 4]) -> Fix) -> UError {
     let tau = [ems[0].tau, ems[1].tau, ems[2].tau, ems[3].tau];
     let rule = RootRule::Nearest(*event);
     if let Some(bad) = ems.iter().find(|e| e.status != Status::Ok) {
@@ -100,7 +108,7 @@ pub fn u_error(event: &Vec4, xt_lines: &Lines, tx_lines: &Lines) -> UError {
     }
     // J from the last XT iterate carried to tau (see Emission::last)
     let geo = geometry(event, &[ems[0].last(), ems[1].last(), ems[2].last(), ems[3].last()]);
-    let fix = fix_from(emission_positions(tx_lines, &tau), &rule);
+    let fix = fix(&tau);
     let d = sub(&fix.event, event);
     let delta_d = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
     UError { tau, fix, delta_d, delta_t: d[0], jacobian_xt: geo.jacobian, vt_xt: geo.vt, status: fix.status }

@@ -129,6 +129,27 @@ where
     C: Fn(usize) -> T + Sync + Send,
     W: Fn(&T, &mut Rows<'_>, usize) + Sync + Send,
 {
+    par_fill_batched((n, chunk, 1), (cols, widths), |r, out: &mut Vec<T>| out.extend(r.map(&compute)), write)
+}
+
+/// `par_fill` for kernels that compute several consecutive users at once
+/// (SIMD lanes): `compute(range, out)` pushes the results of the users in
+/// `range` in order; ranges are `batch` users long (shorter at the end of
+/// a task) and start at multiples of `batch` from the task's first user,
+/// itself a multiple of `chunk`. The bits must not depend on the grouping
+/// (every user is independent), so they depend on neither chunk nor batch.
+/// `sizes` = (n, chunk, batch), `out` = the columns and their widths.
+pub fn par_fill_batched<T, C, W>(
+    sizes: (usize, usize, usize),
+    out: (Cols<'_>, &Widths),
+    compute: C,
+    write: W,
+) -> Result<(), String>
+where
+    C: Fn(std::ops::Range<usize>, &mut Vec<T>) + Sync + Send,
+    W: Fn(&T, &mut Rows<'_>, usize) + Sync + Send,
+{
+    let ((n, chunk, batch), (cols, widths)) = (sizes, out);
     check("f64", &cols.f64s, &widths.f64s, n)?;
     check("i8", &cols.i8s, &widths.i8s, n)?;
     check("u8", &cols.u8s, &widths.u8s, n)?;
@@ -136,6 +157,7 @@ where
     check("i32", &cols.i32s, &widths.i32s, n)?;
     // at most n users per task: chunk * width then never exceeds a column
     let chunk = chunk.clamp(1, n.max(1));
+    let batch = batch.max(1);
     let tasks = n.div_ceil(chunk);
     let mut f = split(cols.f64s, &widths.f64s, chunk, tasks).into_iter();
     let mut i = split(cols.i8s, &widths.i8s, chunk, tasks).into_iter();
@@ -156,9 +178,16 @@ where
         .collect();
     parts.into_par_iter().enumerate().for_each(|(k, mut rows)| {
         let start = k * chunk;
-        for j in 0..chunk.min(n - start) {
-            let r = compute(start + j);
-            write(&r, &mut rows, j);
+        let len = chunk.min(n - start);
+        let mut out = Vec::with_capacity(batch.min(len));
+        for j0 in (0..len).step_by(batch) {
+            let j1 = (j0 + batch).min(len);
+            out.clear();
+            compute(start + j0..start + j1, &mut out);
+            debug_assert_eq!(out.len(), j1 - j0);
+            for (j, r) in (j0..j1).zip(&out) {
+                write(r, &mut rows, j);
+            }
         }
     });
     Ok(())
@@ -171,7 +200,7 @@ mod tests {
     /// Oracle: the obvious sequential loop; every chunk size and thread
     /// count must give the same columns, and bad lengths are refused.
     #[test]
-    fn par_fill_equals_the_sequential_loop_for_any_chunk() {
+    fn par_fill_equals_the_sequential_loop_for_any_chunk_and_batch() {
         let n = 1003;
         let widths = Widths { f64s: vec![4, 1], i8s: vec![2], u8s: vec![], bools: vec![1], i32s: vec![1] };
         let fill = |chunk: usize, threads: usize| {
@@ -215,6 +244,15 @@ mod tests {
                 (want_a.clone(), want_b.clone(), want_c.clone(), want_d.clone(), want_e.clone()),
                 "chunk {chunk}"
             );
+        }
+        // batched kernels: any batch length gives the same columns
+        for (chunk, batch) in [(7, 3), (64, 8), (1, 4)] {
+            let mut a = vec![0.0; n];
+            let cols = Cols { f64s: vec![&mut a], ..Default::default() };
+            let w = Widths { f64s: vec![1], ..Default::default() };
+            let compute = |r: std::ops::Range<usize>, out: &mut Vec<f64>| out.extend(r.map(|i| i as f64 * 3.0));
+            par_fill_batched((n, chunk, batch), (cols, &w), compute, |&x, r, j| r.f64(0, j, x)).unwrap();
+            assert_eq!(a, want_b, "chunk {chunk} batch {batch}");
         }
         let mut short = vec![0.0; 3];
         let cols = Cols { f64s: vec![&mut short], ..Default::default() };

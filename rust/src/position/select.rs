@@ -394,7 +394,7 @@ fn best_tuple(rule: Rule, event: &Vec4, sats: &[Sat]) -> Option<[usize; 4]> {
             let fresh = if first { lo <= thr } else { lo > done && lo <= thr };
             if fresh {
                 if let Some(sc) = confirm(rule, event, t.map(|i| &sats[i])) {
-                    if best.map_or(true, |(bs, bt)| sc < bs || (sc == bs && t < bt)) {
+                    if best.is_none_or(|(bs, bt)| sc < bs || (sc == bs && t < bt)) {
                         best = Some((sc, t));
                     }
                 }
@@ -480,7 +480,7 @@ pub fn select_exhaustive(event: &Vec4, tau: &[DD], visible: &[bool], xt: &Lines,
     let mut best: Option<(f64, [usize; 4])> = None;
     for_tuples(v, |_, t| {
         if let Some(sc) = confirm(rule, event, t.map(|i| &sats[i])) {
-            if best.map_or(true, |(bs, _)| sc < bs) {
+            if best.is_none_or(|(bs, _)| sc < bs) {
                 best = Some((sc, t));
             }
         }

@@ -25,12 +25,12 @@ use crate::worldline::WorldLine;
 /// Double-double evaluation budget per solve.
 pub const MAX_EVALS: usize = 60;
 /// float64 opening steps at most, and the step size that ends them (metres).
-const F64_STEPS: usize = 4;
-const F64_STOP_M: f64 = 1.0;
+pub(crate) const F64_STEPS: usize = 4;
+pub(crate) const F64_STOP_M: f64 = 1.0;
 /// Relative step tolerance, about 8 u^2 (u^2 = 2^-106).
 pub const STEP_TOL: f64 = 1e-31;
 /// Safety factor on the predicted next Newton step.
-const QUAD_SAFETY: f64 = 1e3;
+pub(crate) const QUAD_SAFETY: f64 = 1e3;
 
 /// Result of one light-cone solve.
 #[derive(Clone, Copy, Debug)]
@@ -49,6 +49,13 @@ impl Emission {
     fn fail(status: Status, evals: usize) -> Emission {
         let nan = [DD::NAN; 4];
         Emission { tau: DD::NAN, status, evals: evals as u8, at: DD::NAN, x: nan, u: nan }
+    }
+
+    /// A converged solve: `tau`, the evaluations used and the last
+    /// evaluated iterate (its proper time, X and U), as `emission_time`
+    /// returns it (for the SIMD kernels of `lanes.rs`).
+    pub(crate) fn solved(tau: DD, evals: usize, at: DD, x: Vec4, u: Vec4) -> Emission {
+        Emission { tau, status: Status::Ok, evals: evals.min(255) as u8, at, x, u }
     }
 
     /// A pair not solved (screened out by the caller): NaN, no evaluation.

@@ -26,6 +26,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("target_has_fma", cfg!(target_feature = "fma"))?;
     m.add_function(wrap_pyfunction!(rayon_threads, m)?)?;
     m.add_function(wrap_pyfunction!(cpu_features, m)?)?;
+    m.add_function(wrap_pyfunction!(simd_lanes, m)?)?;
+    m.add_function(wrap_pyfunction!(set_simd, m)?)?;
     dd::register(m)?;
     worldlines::register(m)?;
     orbit::register(m)?;
@@ -47,8 +49,9 @@ fn rayon_threads() -> usize {
 /// - `"fma"`: fused multiply-add; the FMA copies of the double-double
 ///   kernels (orbit right-hand side, world lines, positioning) run;
 /// - `"avx2"`: AVX2; with `"fma"`, the positions table's four-lane kernel
-///   runs;
-/// - `"avx512f"`: AVX-512F; reported only, no kernel uses it yet.
+///   runs, and XT and TX run users in 4 SIMD lanes (without AVX-512F);
+/// - `"avx512f"`: AVX-512F; with `"fma"`, XT and TX run users in 8 SIMD
+///   lanes (`crate::position::lanes`).
 ///
 /// Every copy gives the same bits; only the speed depends on these. Unlike
 /// `target_has_fma` (whether the build itself was compiled for FMA, false
@@ -61,4 +64,25 @@ fn cpu_features(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("avx2", f.avx2)?;
     d.set_item("avx512f", f.avx512f)?;
     Ok(d)
+}
+
+/// `simd_lanes() -> int`: users per SIMD group in XT and TX on this CPU
+/// now: 8 (AVX-512F + FMA), 4 (AVX2 + FMA) or 1 (the scalar code: no such
+/// CPU, `RPS_RS_SIMD=0` at start-up, or `set_simd(False)`).
+#[pyfunction]
+fn simd_lanes() -> usize {
+    use crate::dd::cpu::{width, Width};
+    match width() {
+        Width::Avx512 => 8,
+        Width::Avx2 => 4,
+        Width::Scalar => 1,
+    }
+}
+
+/// `set_simd(on: bool) -> None`: allow (the default) or forbid the SIMD
+/// lanes of XT and TX for this process; the bits are the same either way
+/// (tests compare the two), only the speed differs.
+#[pyfunction]
+fn set_simd(on: bool) {
+    crate::dd::cpu::set_simd(on)
 }

@@ -6,15 +6,16 @@
 
 use super::worldlines::{read_dd_column, WorldLines};
 use crate::dd::DD;
-use crate::position::batch::{emission_events, emission_positions, fix_from, u_error, with_threads, Fix};
+use crate::position::batch::{emission_events, fix_from, with_threads, Fix, UError};
 use crate::position::dop::{dop_from, Dop};
-use crate::position::fill::{par_fill, Cols, Rows, Widths};
+use crate::position::fill::{par_fill, par_fill_batched, Cols, Rows, Widths};
 use crate::position::jacobian::geometry;
+use crate::position::lanes::{emission_times, fixes, u_errors as lanes_u_errors, GROUP};
 use crate::position::least_squares::locate_lsq_from;
 use crate::position::select::{select, Rule, MAX_VISIBLE};
 use crate::position::status::Status;
 use crate::position::tx::RootRule;
-use crate::position::xt::{emission_time, Emission};
+use crate::position::xt::Emission;
 use crate::spacetime::Vec4;
 use crate::worldline::WorldLine;
 use numpy::{PyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray};
@@ -23,7 +24,7 @@ use pyo3::prelude::*;
 use std::sync::Arc;
 
 fn quads<T: Copy, const K: usize>(name: &str, flat: &[T]) -> PyResult<Vec<[T; K]>> {
-    if flat.len() % K != 0 {
+    if !flat.len().is_multiple_of(K) {
         return Err(PyValueError::new_err(format!("{name}: expected a multiple of {K} rows, got {}", flat.len())));
     }
     Ok(flat.chunks_exact(K).map(|c| std::array::from_fn(|i| c[i])).collect())
@@ -62,6 +63,34 @@ where
         .map_err(PyValueError::new_err)
 }
 
+/// `fill` for the kernels that compute consecutive elements together
+/// (`par_fill_batched`): sizes = (elements, chunk, batch), out = the
+/// columns and their widths.
+fn fill_batched<T, C, W>(
+    py: Python<'_>,
+    threads: Option<usize>,
+    sizes: (usize, usize, usize),
+    out: (Cols<'_>, &Widths),
+    compute: C,
+    write: W,
+) -> PyResult<()>
+where
+    C: Fn(std::ops::Range<usize>, &mut Vec<T>) + Sync + Send,
+    W: Fn(&T, &mut Rows<'_>, usize) + Sync + Send,
+{
+    let pool = |e: String| PyValueError::new_err(format!("threads: cannot build a pool: {e}"));
+    let run = || par_fill_batched(sizes, out, compute, write);
+    py.allow_threads(|| with_threads(threads, run)).map_err(pool)?.map_err(PyValueError::new_err)
+}
+
+/// A U-error element to overwrite (a failed XT).
+fn u_error_placeholder() -> UError {
+    let ems = [Emission::skipped(Status::NotFinite); 4];
+    crate::position::batch::u_error_from(&[crate::dd::DD::NAN; 4], &ems, |_| {
+        fix_from(Err(Status::NotFinite), &RootRule::Orientation(0))
+    })
+}
+
 /// The world lines of an all-in-view kernel: at least 4.
 fn all_in_view_lines(name: &str, wl: &WorldLines) -> PyResult<Vec<Arc<dyn WorldLine>>> {
     if wl.lines.len() < 4 {
@@ -75,7 +104,7 @@ fn all_in_view_lines(name: &str, wl: &WorldLines) -> PyResult<Vec<Arc<dyn WorldL
 
 /// Proper times (M*N, 2) of M users and N satellites, user-major.
 fn user_taus(name: &str, flat: Vec<DD>, k: usize) -> PyResult<Vec<Vec<DD>>> {
-    if flat.len() % k != 0 {
+    if !flat.len().is_multiple_of(k) {
         return Err(PyValueError::new_err(format!(
             "{name}: expected a multiple of {k} rows (one per world line), got {}",
             flat.len()
@@ -180,16 +209,30 @@ fn xt_emission(
     // one element per (event, line) pair, event-major
     let widths = Widths { f64s: f64_widths, i8s: vec![1], u8s: vec![1], bools: vec![], i32s: vec![] };
     let lr = refs(&ls);
-    fill(
+    fill_batched(
         py,
         threads,
-        ev.len() * k,
-        chunk.saturating_mul(k),
-        cols,
-        &widths,
-        |i| match only {
-            Some(o) if !o[i] => Emission::skipped(Status::TooFewInView),
-            _ => emission_time(lr[i % k], &ev[i / k]),
+        (ev.len() * k, chunk.saturating_mul(k), GROUP * k),
+        (cols, &widths),
+        // a batch is GROUP users x k lines (event-major): each line's
+        // events go through XT together, in SIMD lanes where they can
+        |range, out: &mut Vec<Emission>| {
+            let users = range.start / k..range.end / k;
+            out.resize(range.len(), Emission::skipped(Status::TooFewInView));
+            let mut solve = [0usize; GROUP];
+            let mut events = [[DD::ZERO; 4]; GROUP];
+            let mut ems = [Emission::skipped(Status::TooFewInView); GROUP];
+            for (a, line) in lr.iter().enumerate() {
+                let mut m = 0;
+                for u in users.clone().filter(|&u| only.is_none_or(|o| o[u * k + a])) {
+                    (solve[m], events[m]) = (u, ev[u]);
+                    m += 1;
+                }
+                emission_times(*line, &events[..m], &mut ems[..m]);
+                for (&u, e) in solve[..m].iter().zip(&ems[..m]) {
+                    out[(u - users.start) * k + a] = *e;
+                }
+            }
         },
         |e, r, j| {
             r.dd(0, j, [e.tau]);
@@ -299,14 +342,17 @@ fn tx_locate(
     let cols = fix_cols(&mut out, vec![])?;
     let widths = fix_widths(vec![]);
     let lr = refs(&ls);
-    fill(
+    fill_batched(
         py,
         threads,
-        n,
-        chunk,
-        cols,
-        &widths,
-        |i| fix_from(emission_positions(&lr, &taus[i]), &rule(i)),
+        (n, chunk, GROUP),
+        (cols, &widths),
+        |range, out: &mut Vec<Fix>| {
+            let start = range.start;
+            let placeholder = fix_from(Err(Status::NotFinite), &RootRule::Orientation(0));
+            out.resize(range.len(), placeholder);
+            fixes(&lr, &taus[range], &|j| rule(start + j), out);
+        },
         |f, r, j| put_fix(f, r, j, 0),
     )
 }
@@ -417,14 +463,15 @@ fn u_errors(
     let cols = fix_cols(&mut out, extra)?;
     let widths = fix_widths(vec![8, 1, 1, 1, 1]);
     let (xr, tr) = (refs(&xl), refs(&tl));
-    fill(
+    fill_batched(
         py,
         threads,
-        ev.len(),
-        chunk,
-        cols,
-        &widths,
-        |i| u_error(&ev[i], &xr, &tr),
+        (ev.len(), chunk, GROUP),
+        (cols, &widths),
+        |range, out: &mut Vec<UError>| {
+            out.resize(range.len(), u_error_placeholder());
+            lanes_u_errors(&ev[range], &xr, &tr, out);
+        },
         |u, r, j| {
             r.dd(0, j, u.tau);
             r.f64(1, j, u.delta_d.hi);

@@ -63,7 +63,7 @@ fn visibility_kernel(
             mats.len()
         )));
     }
-    if (m == 0 && !em.is_empty()) || (m > 0 && em.len() % m != 0) {
+    if (m == 0 && !em.is_empty()) || (m > 0 && !em.len().is_multiple_of(m)) {
         return Err(PyValueError::new_err(format!("emission: {} rows, not a multiple of {m} receivers", em.len())));
     }
     let n = em.len().checked_div(m).unwrap_or(0);

@@ -162,10 +162,10 @@ fn xt_random_inputs_bounded_evaluations_statuses_match_values() {
                 Some((DD::from_f64(a), DD::from_f64(b)))
             }
         };
-        let poison_above = if rng.next() % 4 == 0 { rng.uniform(0.0, 2.0 * t19) } else { f64::INFINITY };
+        let poison_above = if rng.next().is_multiple_of(4) { rng.uniform(0.0, 2.0 * t19) } else { f64::INFINITY };
         let line = Counted { inner: NominalWorldLine::new(orbit), span, poison_above, calls: AtomicUsize::new(0) };
         // user: usually plausible (t near 19 h, |x| up to 1e8 m), sometimes nasty
-        let event = if rng.next() % 2 == 0 {
+        let event = if rng.next().is_multiple_of(2) {
             [DD::from_f64(t19 + rng.uniform(-1e12, 1e12)), rng.dd(1e8), rng.dd(1e8), rng.dd(1e8)]
         } else {
             rng.vec4(t19)
@@ -230,7 +230,7 @@ fn rk_random_inputs_bounded_rhs_evaluations_results_finite_or_errors() {
             0 => rng.nasty(1e-15),
             _ => 10f64.powf(rng.uniform(-20.0, -12.0)),
         };
-        let h_init = if rng.next() % 3 == 0 { Some(rng.dd(1.0)) } else { None };
+        let h_init = if rng.next().is_multiple_of(3) { Some(rng.dd(1.0)) } else { None };
         let opts = RkOptions { rtol, atol: 0.0, h_init, max_steps: MAX_STEPS, dense: rng.next() & 1 == 0 };
         let r = integrate(&sys, t0, &y0, t_end, &opts);
         let calls = sys.calls.load(Ordering::Relaxed);

@@ -6,7 +6,8 @@
 //!
 //! This file holds the `WorldLine` trait, `EvalError` and `check_span`; the
 //! submodules hold the world lines themselves and what they are built from:
-//! `nominal` (analytic circular Schwarzschild orbits), `perturbed`
+//! `nominal` (analytic circular Schwarzschild orbits; `nominal_lanes`, their
+//! evaluation in SIMD lanes), `perturbed`
 //! (satellites integrated on the dynamics of `crate::dynamics`),
 //! `positions_table` (their positions per step in Newton form, for TX),
 //! `guess_table` (a float64 Hermite table for XT's first guesses) and
@@ -14,6 +15,7 @@
 
 pub mod guess_table;
 pub mod nominal;
+pub mod nominal_lanes;
 pub mod perturbed;
 pub mod positions_table;
 pub mod radius;
@@ -31,6 +33,12 @@ pub enum EvalError {
 }
 
 pub trait WorldLine: Send + Sync {
+    /// The line as a nominal circle, for the kernels that evaluate such
+    /// lines in SIMD lanes (`nominal_lanes`); None for every other line.
+    fn as_nominal(&self) -> Option<&nominal::NominalWorldLine> {
+        None
+    }
+
     /// Proper-time span [tau_start, tau_end] (metres); unbounded for
     /// analytic world lines.
     fn span(&self) -> (DD, DD);

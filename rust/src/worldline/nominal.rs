@@ -35,19 +35,19 @@ pub struct NominalWorldLine {
     /// Angular velocity per unit coordinate time, 1/m.
     pub omega_per_m: DD,
     /// da/dtau = -+ Omega gamma.
-    rate: DD,
+    pub(super) rate: DD,
     /// The orbit plane: xvec = cos a P + sin a Q, |P| = |Q| = R, and
     /// rate P, rate Q for the velocity (z component of P is 0).
-    p: [DD; 3],
-    q: [DD; 3],
-    rp: [DD; 3],
-    rq: [DD; 3],
+    pub(super) p: [DD; 3],
+    pub(super) q: [DD; 3],
+    pub(super) rp: [DD; 3],
+    pub(super) rq: [DD; 3],
 }
 
 /// Largest |Delta a| (radians) for which `event_near` steps from a known
 /// evaluation instead of evaluating afresh: below it the terms of order
 /// Delta a^2 are < 5e-21 relative and float64 carries them to < 1e-36.
-const NEAR_MAX_RAD: f64 = 1e-10;
+pub(super) const NEAR_MAX_RAD: f64 = 1e-10;
 
 impl NominalWorldLine {
     /// Builds the world line; `radius_m` must exceed 3 GM/c^2 (checked by the
@@ -130,6 +130,10 @@ impl NominalWorldLine {
 }
 
 impl WorldLine for NominalWorldLine {
+    fn as_nominal(&self) -> Option<&NominalWorldLine> {
+        Some(self)
+    }
+
     fn span(&self) -> (DD, DD) {
         (DD::from_f64(f64::NEG_INFINITY), DD::from_f64(f64::INFINITY))
     }

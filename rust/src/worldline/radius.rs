@@ -70,10 +70,10 @@ pub fn sample_grid(line: &PerturbedWorldLine, per_step: usize) -> Vec<DD> {
     let (t0, t1) = line.span();
     let mut times = Vec::with_capacity(sol.steps() * per_step.max(1) + 2);
     let mut knots: Vec<DD> = (0..=sol.steps()).map(|i| sol.step_time(i)).collect();
-    if knots.first().map_or(true, |t| *t > t0) {
+    if knots.first().is_none_or(|t| *t > t0) {
         knots.insert(0, t0);
     }
-    if knots.last().map_or(true, |t| *t < t1) {
+    if knots.last().is_none_or(|t| *t < t1) {
         knots.push(t1);
     }
     for w in knots.windows(2) {

@@ -11,8 +11,8 @@ def register(sub) -> None:
         help="versions and build of this installation",
         description="Print the versions of rps_rs, numpy and healpy, the Rust build profile, "
         "whether it was compiled for FMA (rust_fma), the CPU features the kernels detect and use "
-        "at run time (cpu_fma, cpu_avx2, cpu_avx512f) and the thread count. Reads nothing, "
-        "writes only to stdout.",
+        "at run time (cpu_fma, cpu_avx2, cpu_avx512f), the SIMD lanes XT and TX use (simd_lanes) "
+        "and the thread count. Reads nothing, writes only to stdout.",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     p.set_defaults(func=run)
