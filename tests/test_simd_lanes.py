@@ -83,7 +83,8 @@ def test_lanes_have_the_scalar_bits(seed, n, r_lo, span, t_max_s):
 def test_lane_width_follows_the_cpu_and_the_switch():
     """Oracle: the CPU features reported by ``cpu_features``; the switch and the environment variable."""
     f = _core.cpu_features()
-    want = 8 if f["avx512f"] and f["fma"] else 4 if f["avx2"] and f["fma"] else 1
+    avx2 = f["avx2"] and f["fma"]
+    want = 8 if f["avx512f"] and avx2 else 4 if avx2 else 1
     assert _core.simd_lanes() == want
     _core.set_simd(False)
     try:

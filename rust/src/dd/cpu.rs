@@ -73,7 +73,7 @@ pub fn has_avx2_fma() -> bool {
 }
 
 /// Which lanes the running CPU has, best first: the SIMD kernels run with
-/// 8 lanes where AVX-512F and FMA are present, 4 where AVX2 and FMA are,
+/// 8 lanes where AVX-512F, AVX2 and FMA are present, 4 where AVX2 and FMA are,
 /// and not at all otherwise (or when disabled, see `simd_enabled`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Width {
@@ -87,7 +87,7 @@ pub enum Width {
 pub fn width() -> Width {
     if !simd_enabled() {
         Width::Scalar
-    } else if has_avx512f() && has_fma() {
+    } else if has_avx512f() && has_avx2_fma() {
         Width::Avx512
     } else if has_avx2_fma() {
         Width::Avx2

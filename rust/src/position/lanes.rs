@@ -209,7 +209,7 @@ mod x86 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dd::cpu::{has_avx2_fma, has_avx512f, has_fma};
+    use crate::dd::cpu::{has_avx2_fma, has_avx512f};
     use crate::worldline::nominal::{Constellation, NominalWorldLine};
 
     /// The widths this CPU can run.
@@ -218,7 +218,7 @@ mod tests {
         if has_avx2_fma() {
             w.push(Width::Avx2);
         }
-        if has_avx512f() && has_fma() {
+        if has_avx512f() && has_avx2_fma() {
             w.push(Width::Avx512);
         }
         w

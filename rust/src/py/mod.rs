@@ -67,7 +67,7 @@ fn cpu_features(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
 }
 
 /// `simd_lanes() -> int`: users per SIMD group in XT and TX on this CPU
-/// now: 8 (AVX-512F + FMA), 4 (AVX2 + FMA) or 1 (the scalar code: no such
+/// now: 8 (AVX-512F + AVX2 + FMA), 4 (AVX2 + FMA) or 1 (the scalar code: no such
 /// CPU, `RPS_RS_SIMD=0` at start-up, or `set_simd(False)`).
 #[pyfunction]
 fn simd_lanes() -> usize {
