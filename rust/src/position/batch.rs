@@ -107,6 +107,15 @@ pub fn u_error_on(event: &Vec4, xt_lines: &Lines, tx_lines: &Lines, light: Light
         None => emission_time(xt_lines[a], event),
         Some(l) => emission_time_on(xt_lines[a], event, l),
     });
+    let rule = RootRule::Nearest(*event);
+    u_error_from(event, &ems, |tau| fix_on(emission_positions(tx_lines, tau), &rule, light.tx))
+}
+
+/// `u_error` from the four XT solves `ems` at `event`; `fix(tau)` is TX
+/// from their proper times (called only when all four succeeded), i.e.
+/// `fix_on(emission_positions(tx_lines, tau), &RootRule::Nearest(*event), light)`
+/// however the caller computes it (`lanes::u_errors`: in SIMD lanes).
+pub fn u_error_from(event: &Vec4, ems: &[Emission; 4], fix: impl FnOnce(&[DD; 4]) -> Fix) -> UError {
     let tau = [ems[0].tau, ems[1].tau, ems[2].tau, ems[3].tau];
     let rule = RootRule::Nearest(*event);
     if let Some(bad) = ems.iter().find(|e| e.status != Status::Ok) {
@@ -124,7 +133,7 @@ pub fn u_error_on(event: &Vec4, xt_lines: &Lines, tx_lines: &Lines, light: Light
     }
     // J from the last XT iterate carried to tau (see Emission::last)
     let geo = geometry(event, &[ems[0].last(), ems[1].last(), ems[2].last(), ems[3].last()]);
-    let fix = fix_on(emission_positions(tx_lines, &tau), &rule, light.tx);
+    let fix = fix(&tau);
     let d = sub(&fix.event, event);
     let delta_d = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
     UError { tau, fix, delta_d, delta_t: d[0], jacobian_xt: geo.jacobian, vt_xt: geo.vt, status: fix.status }

@@ -6,10 +6,10 @@
 //!
 //! This file holds the `WorldLine` trait, `EvalError` and `check_span`; the
 //! submodules hold the world lines themselves and what they are built from:
-//! `nominal` (analytic circular Schwarzschild orbits), `perturbed`
-//! (satellites integrated on the dynamics of `crate::dynamics`), `encke`
-//! (a perturbed trajectory as the nominal circle plus an integrated
-//! deviation),
+//! `nominal` (analytic circular Schwarzschild orbits; `nominal_lanes`, their
+//! evaluation in SIMD lanes), `perturbed` (satellites integrated on the
+//! dynamics of `crate::dynamics`), `encke` (a perturbed trajectory as the
+//! nominal circle plus an integrated deviation),
 //! `positions_table` (their positions per step in Newton form, for TX),
 //! `guess_table` (a float64 Hermite table for XT's first guesses) and
 //! `radius` (extrema of the geocentric radius on the dense output).
@@ -17,6 +17,7 @@
 pub mod encke;
 pub mod guess_table;
 pub mod nominal;
+pub mod nominal_lanes;
 pub mod perturbed;
 pub mod positions_table;
 pub mod radius;
@@ -34,6 +35,12 @@ pub enum EvalError {
 }
 
 pub trait WorldLine: Send + Sync {
+    /// The line as a nominal circle, for the kernels that evaluate such
+    /// lines in SIMD lanes (`nominal_lanes`); None for every other line.
+    fn as_nominal(&self) -> Option<&nominal::NominalWorldLine> {
+        None
+    }
+
     /// Proper-time span [tau_start, tau_end] (metres); unbounded for
     /// analytic world lines.
     fn span(&self) -> (DD, DD);
