@@ -16,7 +16,10 @@ case all, direction paper. Timed alternately in one process, best of
 Targets of the issue: max-j <= 10x fixed (whole map), all-in-view <= 5x fixed
 per user. Prints one table and the machine.
 
-    python benchmarks/bench_receivers.py [--nside 64] [--repeats 3]
+    python benchmarks/bench_receivers.py [--nside 64] [--repeats 3] [--threads N]
+
+``pairings(quick)`` returns the two ratios as rows of the shared benchmark
+table (quantity, ours, peer, ratio, target, met).
 """
 
 from __future__ import annotations
@@ -49,13 +52,10 @@ def _cpu() -> str:
     return platform.processor()
 
 
-def main() -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--nside", type=int, default=64)
-    p.add_argument("--repeats", type=int, default=3)
-    args = p.parse_args()
-    npix = 12 * args.nside**2
-    theta, phi = hp.pix2ang(args.nside, np.arange(npix))
+def measure(nside: int, repeats: int, threads: int | None = None) -> tuple[dict[str, float], int, np.ndarray]:
+    """Best wall time (s) of each job, alternated in one process; the users; their number in view."""
+    npix = 12 * nside**2
+    theta, phi = hp.pix2ang(nside, np.arange(npix))
     instant = utc_after(EPOCH, 19 * 3600.0, "epoch")
     rx = receiver_events(90 - np.degrees(theta), np.degrees(phi), 0.0, utc=instant, epoch=EPOCH)
     span = (19 * 3600.0 + 1.0) * 299_792_458.0
@@ -63,39 +63,77 @@ def main() -> int:
     four = satellite_worldlines(FIXED, EPOCH, "all", span)
 
     def visible_of(emission):
-        return visibility(rx, emission, mask_deg=10.0).visible
+        return visibility(rx, emission, mask_deg=10.0, threads=threads).visible
 
     screen = elevation_screen(rx, 10.0)  # float64 pre-screen: XT only above 9 degrees
 
+    def in_view(select):
+        return lambda: position_in_view(
+            rx.events_dd, lines, select=select, visible_of=visible_of, candidates_of=screen, threads=threads
+        )
+
     jobs = {
-        "fixed (u_errors, 4 satellites)": lambda: u_errors(rx.events_dd, four.nominal, four.perturbed),
-        "max-j (48 candidates, in view)": lambda: position_in_view(
-            rx.events_dd, lines, select="max-j", visible_of=visible_of, candidates_of=screen
-        ),
-        "all-in-view (48 candidates)": lambda: position_in_view(
-            rx.events_dd, lines, select="all-in-view", visible_of=visible_of, candidates_of=screen
-        ),
+        FIXED_JOB: lambda: u_errors(rx.events_dd, four.nominal, four.perturbed, threads=threads),
+        MAX_J_JOB: in_view("max-j"),
+        ALL_JOB: in_view("all-in-view"),
     }
     best = {k: float("inf") for k in jobs}
-    for _ in range(args.repeats):
+    for _ in range(repeats):
         for name, job in jobs.items():  # alternated in one process
             t0 = time.perf_counter()
             res = job()
             best[name] = min(best[name], time.perf_counter() - t0)
             del res
     n_vis = position_in_view(rx.events_dd, lines, select="max-j", visible_of=visible_of).n_visible
-    fixed = best["fixed (u_errors, 4 satellites)"]
-    targets = {"max-j (48 candidates, in view)": 10.0, "all-in-view (48 candidates)": 5.0}
+    return best, npix, n_vis
+
+
+FIXED_JOB = "fixed (u_errors, 4 satellites)"
+MAX_J_JOB = "max-j (48 candidates, in view)"
+ALL_JOB = "all-in-view (48 candidates)"
+TARGETS = {MAX_J_JOB: 10.0, ALL_JOB: 5.0}
+
+
+def pairings(quick: bool = False) -> list[dict]:
+    """The issue's two cost ratios (ours / the fixed-tuple map), Nside 64 (quick: Nside 16), best of 3 (quick: 2)."""
+    nside, repeats = (16, 2) if quick else (64, 3)
+    best, npix, _ = measure(nside, repeats)
+    fixed = best[FIXED_JOB]
+    rows = []
+    for job, what in ((MAX_J_JOB, "max-j surface map"), (ALL_JOB, "all-in-view map")):
+        ratio = best[job] / fixed
+        rows.append(
+            {
+                "quantity": f"receivers: {what} vs the fixed-tuple map, Nside {nside}, "
+                "galileo-fs + gps-sps, cost ratio ours/peer (per user)",
+                "ours": f"{best[job] / npix * 1e6:.2f} µs/user",
+                "peer": f"{fixed / npix * 1e6:.2f} µs/user",
+                "ratio": ratio,
+                "target": f"≤ {TARGETS[job]:g}×",
+                "met": bool(ratio <= TARGETS[job]),
+            }
+        )
+    return rows
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--nside", type=int, default=64)
+    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--threads", type=int, default=None, help="thread-pool size (default: rayon's global pool)")
+    args = p.parse_args()
+    best, npix, n_vis = measure(args.nside, args.repeats, args.threads)
+    fixed = best[FIXED_JOB]
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     print(f"commit {commit}; CPU {_cpu()}; Nside {args.nside} ({npix} users); best of {args.repeats}")
     print(f"in view per user: min {n_vis.min()}, median {int(np.median(n_vis))}, max {n_vis.max()}")
     print(f"{'quantity':34s} {'best s':>9s} {'us/user':>9s} {'x fixed':>8s} {'target':>7s} {'met':>4s}")
-    for name in jobs:
-        ratio = best[name] / fixed
-        target = targets.get(name)
+    for name, t in best.items():
+        ratio = t / fixed
+        target = TARGETS.get(name)
         met = "" if target is None else ("yes" if ratio <= target else "no")
         tgt = "" if target is None else f"<= {target:g}"
-        print(f"{name:34s} {best[name]:9.3f} {best[name] / npix * 1e6:9.2f} {ratio:8.2f} {tgt:>7s} {met:>4s}")
+        print(f"{name:34s} {t:9.3f} {t / npix * 1e6:9.2f} {ratio:8.2f} {tgt:>7s} {met:>4s}")
     return 0
 
 

@@ -105,6 +105,30 @@ def test_dops_match_a_numpy_computation_from_the_emission_events():
         assert np.max(np.abs(ours / ref - 1)) <= 1e-9
 
 
+def test_dops_from_given_emission_points_match_numpy_and_the_line_evaluation():
+    # oracles: the numpy DOPs of the emission events (as above, 1e-9 relative) and the
+    # DOPs that evaluate the lines at tau themselves (1e-12 relative: the given points
+    # are those events rounded to float64, ~4e-9 m at 3e7 m); a mask keeps each user's own
+    lines = WorldLines.nominal("galileo", [1, 2, 5, 11, 20, 23, 8])
+    ev, tau = _users_and_tau(lines)
+    g = emission_events(lines, tau)
+    pts = g[..., 0] + g[..., 1]
+    rng = np.random.default_rng(5)
+    mask = rng.random(tau.shape[:2]) < 0.8
+    mask[:, :4] = True
+    for m in (None, mask):
+        ref = dilution_of_precision(ev, tau, lines, mask=m)
+        ours = dilution_of_precision(ev, tau, lines, mask=m, points=pts)
+        np.testing.assert_array_equal(ours.status, ref.status)
+        for a, b in ((ours.gdop, ref.gdop), (ours.pdop, ref.pdop), (ours.tdop, ref.tdop)):
+            assert np.max(np.abs(a / b - 1)) <= 1e-12
+    e = pts[..., 1:] - ev[:, None, 1:, 0]
+    e /= np.linalg.norm(e, axis=-1, keepdims=True)
+    G = np.concatenate([-e, np.ones(e.shape[:2] + (1,))], axis=-1)
+    gdop = np.sqrt(np.trace(np.linalg.inv(np.einsum("mni,mnj->mij", G, G)), axis1=1, axis2=2))
+    assert np.max(np.abs(dilution_of_precision(ev, tau, lines, points=pts).gdop / gdop - 1)) <= 1e-9
+
+
 def test_failures_are_statuses_and_bad_arguments_raise():
     lines = WorldLines.nominal("galileo", [2, 5, 20, 23, 8])
     ev = users(3e7, 19.0, healpix_directions(1))

@@ -16,7 +16,7 @@ import sys
 import numpy as np
 import pytest
 
-from rps_rs import _core, dd
+from rps_rs import WorldLines, _core, dd, dilution_of_precision
 from rps_rs.errors import EphemerisError, OutputError
 from rps_rs.maps import pipeline as maps
 from rps_rs.maps import users
@@ -389,6 +389,17 @@ API_ROWS = [
         ),
         OutputError,
         r"cannot create output directory .*a_file/sub: Not a directory",
+    ),
+    (
+        "dop-points-wrong-shape",
+        lambda p: dilution_of_precision(
+            np.zeros((2, 4)),
+            np.zeros((2, 4)),
+            WorldLines.nominal("galileo", [2, 5, 20, 23]),
+            points=np.zeros((2, 3, 4)),
+        ),
+        ValueError,
+        r"points: expected shape \(2, 4, 4\), got \(2, 3, 4\)",
     ),
 ]
 

@@ -46,6 +46,7 @@ __all__ = [
     "position_status_codes",
     "visibility_kernel",
     "visibility_constants",
+    "elevation_screen_kernel",
 ]
 
 __version__: str
@@ -212,6 +213,7 @@ def emission_dop(
     chunk: int = 64,
     threads: int | None = None,
     mask: NDArray[np.bool_] | None = None,
+    points: _F64 | None = None,
 ) -> None: ...
 def select_tuples(
     events: _F64,
@@ -250,3 +252,11 @@ def visibility_kernel(
     threads: int | None = None,
 ) -> None: ...
 def visibility_constants() -> tuple[float, float, float]: ...
+def elevation_screen_kernel(
+    receivers: _F64,
+    emission: _F64,
+    out: NDArray[np.bool_],
+    min_deg: float,
+    chunk: int = 64,
+    threads: int | None = None,
+) -> None: ...

@@ -140,6 +140,20 @@ pub fn sight(rx: &Receiver, s_gcrs: [f64; 3], mask_deg: Option<f64>) -> Sight {
     Sight { elevation_deg, azimuth_deg, clears, visible, status: Status::Ok }
 }
 
+/// Whether the elevation of the point `s_gcrs` (m) seen from `rx` may be
+/// at least the angle whose sine is `sin_min`: sin(elevation) = up . d /
+/// |d| with d the ITRS offset from the receiver, the same elevation `sight`
+/// takes by atan2 (a screen with a margin: the two differ by a few ulp of
+/// the angle). Non-finite input counts as may (a screen never hides).
+pub fn may_rise_above(rx: &Receiver, s_gcrs: [f64; 3], sin_min: f64) -> bool {
+    let d = rx.c2t * Vector3::from(s_gcrs) - rx.itrs;
+    let up = rx.enu.row(2);
+    let h = up[0] * d[0] + up[1] * d[1] + up[2] * d[2];
+    #[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN counts as may
+    let may = !(h < sin_min * d.norm());
+    may
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -193,6 +207,28 @@ mod tests {
         let hidden =
             sight(&high, [WGS84_A_M + 1e6 - d * (1.1 * limb_dip).sin(), d * (1.1 * limb_dip).cos(), 0.0], None);
         assert!(ok.clears && ok.elevation_deg < 0.0 && !hidden.clears, "{ok:?} {hidden:?}");
+    }
+
+    /// Oracle: `sight`'s elevation (atan2) on random points, away from the
+    /// threshold by more than 1e-9 degrees.
+    #[test]
+    fn the_elevation_screen_agrees_with_sight() {
+        let mut st = 11u64;
+        let mut u = || (crate::tests::splitmix64(&mut st) >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0;
+        let rx = Receiver::new([4.0e6, 1.0e6, 4.8e6], 0.85, 0.24, [[0.6, 0.8, 0.0], [-0.8, 0.6, 0.0], [0.0, 0.0, 1.0]]);
+        let mut seen = [0usize; 2];
+        for _ in 0..20000 {
+            let s = [u() * 3e7, u() * 3e7, u() * 3e7];
+            let min_deg = u() * 45.0;
+            let el = sight(&rx, s, None).elevation_deg;
+            if (el - min_deg).abs() > 1e-9 {
+                let may = may_rise_above(&rx, s, min_deg.to_radians().sin());
+                assert_eq!(may, el >= min_deg, "{s:?} {el} {min_deg}");
+                seen[may as usize] += 1;
+            }
+        }
+        assert!(seen[0] > 1000 && seen[1] > 1000, "{seen:?}");
+        assert!(may_rise_above(&rx, [f64::NAN, 0.0, 0.0], 0.5));
     }
 
     #[test]

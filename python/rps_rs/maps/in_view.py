@@ -36,7 +36,7 @@ from ..positioning.in_view import RULES, InViewResult, position_in_view, validat
 from ..positioning.status import Status
 from ..receivers.events import receiver_events
 from ..receivers.timescales import utc_after
-from ..receivers.visibility import occultation, visibility
+from ..receivers.visibility import elevation_screen, occultation, visibility
 from ..worldlines.constellations import candidate_satellites, orbital_elements, satellite_worldlines
 from ..worldlines.ephemeris import PRESET_EPOCH_UTC
 from . import users
@@ -182,6 +182,7 @@ def in_view_map(
     t0 = time.perf_counter()
     sphere = None if r_km is None else users.healpix_users(n_side, r_km * 1000.0, hours).events_dd
     parts = []
+    candidates_of: Optional[Callable[[np.ndarray], np.ndarray]]
     for lo in range(0, npix, USERS_PER_CALL):
         hi = min(npix, lo + USERS_PER_CALL)
         if sphere is None:
@@ -191,11 +192,15 @@ def in_view_map(
             def visible_of(emission, rx=rx):
                 return visibility(rx, emission, mask_deg=mask).visible
 
+            # XT only for the satellites above the mask less a margin (results unchanged)
+            candidates_of = elevation_screen(rx, mask)
         else:
             events = sphere[lo:hi]
 
             def visible_of(emission, events=events):
                 return occultation(events[:, :, 0] + events[:, :, 1], emission).visible
+
+            candidates_of = None
 
         parts.append(
             position_in_view(
@@ -205,6 +210,7 @@ def in_view_map(
                 direction=direction,
                 fixed=fixed,
                 visible_of=visible_of if (surface is not None or visibility_on) else None,
+                candidates_of=candidates_of,
             )
         )
         if on_chunk is not None:

@@ -26,7 +26,12 @@ from .batches import BLOCK_USERS, blockwise, flat
 from .location import block_rows, root_rule_arrays
 from .validation import as_dd_rows, check_execution, check_lines
 
-__all__ = ["AllInViewFix", "DilutionOfPrecision", "dilution_of_precision", "locate_all_in_view"]
+__all__ = [
+    "AllInViewFix",
+    "DilutionOfPrecision",
+    "dilution_of_precision",
+    "locate_all_in_view",
+]
 
 
 @dataclass(frozen=True)
@@ -166,7 +171,15 @@ def locate_all_in_view(
 
 
 def dilution_of_precision(
-    events, tau, lines, *, chunk: int = 64, threads: int | None = None, block: int = BLOCK_USERS, mask=None
+    events,
+    tau,
+    lines,
+    *,
+    chunk: int = 64,
+    threads: int | None = None,
+    block: int = BLOCK_USERS,
+    mask=None,
+    points=None,
 ) -> DilutionOfPrecision:
     """GDOP, PDOP and TDOP of users at ``events`` seeing the emissions at ``tau`` on ``lines``.
 
@@ -183,6 +196,11 @@ def dilution_of_precision(
         Execution only.
     mask : array_like of bool, shape (M, N), optional
         The satellites each user's DOPs use (default all), as in :func:`locate_all_in_view`.
+    points : array_like, shape (M, N, 4), optional
+        The emission events at ``tau`` on ``lines`` (t, x, y, z), float64 metres, when the
+        caller has them (:attr:`~rps_rs.positioning.emission.EmissionCoordinates.points`):
+        the DOPs of these rounded points, without evaluating the lines (they differ from
+        the exact points' by ~1e-15 relative for GNSS geometry).
 
     Returns
     -------
@@ -202,6 +220,12 @@ def dilution_of_precision(
     check_execution(chunk, threads)
     m, k = t.shape[0], t.shape[1]
     use = _mask(mask, m, k)
+    pts = None
+    if points is not None:
+        pts = np.ascontiguousarray(points, dtype=np.float64)
+        if pts.shape != (m, k, 4):
+            raise ValueError(f"points: expected shape ({m}, {k}, 4), got {pts.shape}")
+        pts = pts.reshape(m * k, 4)
     layout = ((1, (), np.float64), (1, (), np.float64), (1, (), np.float64), (1, (), np.int8))
     gdop, pdop, tdop, status = blockwise(
         m,
@@ -217,6 +241,7 @@ def dilution_of_precision(
             chunk,
             threads,
             None if use is None else use[lo * k : hi * k],
+            None if pts is None else pts[lo * k : hi * k],
         ),
         block,
     )

@@ -208,7 +208,8 @@ def position_in_view(
         approx = _approximate_points(xt_lines, ev[:, 0, 0])
         if approx is not None:
             only = np.asarray(candidates_of(approx), dtype=bool) | ~np.isfinite(approx).all(axis=2)
-    xt = emission_coordinates(ev, xt_lines, chunk=chunk, threads=threads, points=visible_of is not None, only=only)
+    want_points = visible_of is not None or select == "all-in-view"
+    xt = emission_coordinates(ev, xt_lines, chunk=chunk, threads=threads, points=want_points, only=only)
     solved = xt.status == Status.OK
     if visible_of is None:
         visible = solved.copy()
@@ -237,7 +238,7 @@ def position_in_view(
     if select == "fixed":
         assert fixed_idx is not None
         return _fixed(ev, xt, xt_lines, tx_lines, fixed_idx, visible, n_visible, direction, chunk, threads)
-    return _all_in_view(ev, xt.tau, xt_lines, tx_lines, visible, n_visible, nan, chunk, threads)
+    return _all_in_view(ev, xt, xt_lines, tx_lines, visible, n_visible, nan, chunk, threads)
 
 
 def _fixed(ev, xt, xt_lines, tx_lines, idx, visible, n_visible, direction, chunk, threads) -> InViewResult:
@@ -260,13 +261,14 @@ def _fixed(ev, xt, xt_lines, tx_lines, idx, visible, n_visible, direction, chunk
     return InViewResult(visible, n_visible, used, chosen, jac, vt, gdop, dd_m, dt_m, status)
 
 
-def _all_in_view(ev, tau, xt_lines, tx_lines, visible, n_visible, nan, chunk, threads) -> InViewResult:
+def _all_in_view(ev, xt, xt_lines, tx_lines, visible, n_visible, nan, chunk, threads) -> InViewResult:
     m = visible.shape[0]
     enough = n_visible >= 4
     # one call for all users, each with its own satellites (the bits of a call on just those)
     use = visible & enough[:, None]
-    fix = locate_all_in_view(tau, tx_lines, choose="nearest", reference=ev, chunk=chunk, threads=threads, mask=use)
-    dop = dilution_of_precision(ev, tau, xt_lines, chunk=chunk, threads=threads, mask=use)
+    fix = locate_all_in_view(xt.tau, tx_lines, choose="nearest", reference=ev, chunk=chunk, threads=threads, mask=use)
+    # the DOPs from XT's own emission events (no second world-line evaluation)
+    dop = dilution_of_precision(ev, xt.tau, xt_lines, chunk=chunk, threads=threads, mask=use, points=xt.points)
     located = np.isfinite(fix.event[:, 0, 0]) & enough
     d, t = _dd_offsets(fix.event, ev)
     dd_m = np.where(located, d, np.nan)

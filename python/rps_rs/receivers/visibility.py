@@ -130,16 +130,20 @@ def visibility(
     m = float(mask_deg)
     if not (np.isfinite(m) and -90.0 <= m <= 90.0):
         raise ValueError(f"mask_deg: {mask_deg!r} is outside [-90, 90] degrees")
+    em = _positions("emission", emission, receivers.shape)
+    return _run(*_receiver_arrays(receivers), em, m, chunk, threads, receivers.shape)
+
+
+def _receiver_arrays(receivers: ReceiverEvents) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """ITRS positions, geodetic (latitude, longitude) in radians and C2T matrices, broadcast to shape P = S + T."""
     lead = receivers.shape
-    em = _positions("emission", emission, lead)
     s, t = receivers.sites, receivers.c2t
     sshape, tshape = s.shape, t.shape[:-2]
     geo = np.deg2rad(np.stack([s.latitude_deg, s.longitude_deg], axis=-1))
     # broadcast sites over instants and instants over sites: S + T
     itrs = np.broadcast_to(s.itrs_m.reshape(sshape + (1,) * len(tshape) + (3,)), lead + (3,))
     geo = np.broadcast_to(geo.reshape(sshape + (1,) * len(tshape) + (2,)), lead + (2,))
-    c2t = np.broadcast_to(t, lead + (3, 3))
-    return _run(itrs, geo, c2t, em, m, chunk, threads, lead)
+    return itrs, geo, np.broadcast_to(t, lead + (3, 3))
 
 
 def occultation(users, emission, *, c2t=None, chunk: int = 64, threads: int | None = None) -> Visibility:
@@ -203,11 +207,16 @@ def elevation_screen(receivers: ReceiverEvents, mask_deg: float, margin_deg: flo
     for GNSS, i.e. < 0.004 degrees of elevation, 250 times below the 1 degree margin.
     """
     m = float(mask_deg) - float(margin_deg)
+    lead = receivers.shape
+    p = int(np.prod(lead, dtype=np.int64))
+    # one row of 14 per receiver: ITRS position, geodetic latitude and longitude (rad), C2T
+    rows = np.ascontiguousarray(np.concatenate([a.reshape(p, -1) for a in _receiver_arrays(receivers)], axis=1))
 
     def candidates_of(approx: np.ndarray) -> np.ndarray:
         a = np.asarray(approx)
-        el = visibility(receivers, a.reshape(receivers.shape + a.shape[-2:]), mask_deg=0.0).elevation_deg
-        with np.errstate(invalid="ignore"):
-            return ~(el.reshape(a.shape[:-1]) < m)
+        em = _positions("approx", a.reshape(lead + a.shape[-2:]), lead)
+        out = np.empty(p * em.shape[-2], dtype=bool)
+        _core.elevation_screen_kernel(rows, np.ascontiguousarray(em.reshape(-1, 3)), out, m)
+        return out.reshape(a.shape[:-1])
 
     return candidates_of

@@ -12,17 +12,24 @@
 //! Gauss–Newton step solves min_dx |J dx + r|_2 and sets x <- x + dx.
 //!
 //! Precision split. The differences x - E_A, |x_vec - x_A_vec| and r_A are
-//! double-double (t ~ 1e13 m, so float64 would leave ~1e-3 m). J and the
-//! step are float64: the column-pivoted Householder QR of faer
-//! (`Mat::col_piv_qr`, `solve_lstsq_in_place`), applied to the right-hand
-//! side -r rounded to float64. The step is a correction: a relative error
-//! delta ~ kappa(J) 1e-16 in it only turns quadratic (zero-residual)
-//! convergence into linear convergence with rate delta, while the fixed
-//! point, J^T r(x) = 0, is set by the double-double residual alone. So the
-//! converged event is as accurate as the residual, ~1e-19 m, for any
-//! kappa(J) well below 1e16 (`RANK_TOL` refuses kappa > 1e12).
+//! double-double at a centre c (t ~ 1e13 m, so float64 would leave ~1e-3
+//! m); at c + y for a float64 offset y the residuals are float64 work,
+//! r_A(c) + y^0 - (2 d_A . y + |y|^2) / (|d_A + y| + rho_A) with d_A = c -
+//! x_A, exact to a few eps |y| (`Centre::at`); the centre moves to the
+//! iterate when |y| passes `RECENTRE_M`, so that error stays <~ 1e-19 m.
+//! J and the step are float64: J is factored by faer's column-pivoted
+//! Householder QR (`Mat::col_piv_qr`); well-conditioned J steps by the
+//! semi-normal equations with R and the current gradient J(x)^T r(x), so a
+//! factorisation may serve several steps (`SEMI_NORMAL_TOL`,
+//! `REUSE_SEMI_REL`), others by faer's `solve_lstsq_in_place` of a J
+//! formed at the iterate. The step is a correction: a relative error
+//! delta in it only turns quadratic (zero-residual) convergence into linear
+//! convergence with rate delta, while the fixed point, J^T r(x) = 0, is set
+//! by the residuals alone. So the converged event is as accurate as the
+//! residual, ~1e-19 m, for any kappa(J) well below 1e16 (`RANK_TOL`
+//! refuses kappa > 1e12).
 //!
-//! Stopping. After a step dx (float64, added to the DD iterate):
+//! Stopping. After a step dx (float64, added to the offset y of the iterate):
 //! - |dx|_inf <= `STEP_TOL` (|x|_inf + 1) (~1e-17 m at t ~ 1e13 m): converged;
 //! - otherwise a step that lowers S by more than its float64 resolution
 //!   (`S_REL`) is taken;
@@ -35,7 +42,7 @@
 //! - a step that increases S is halved up to `HALVINGS` times; if no
 //!   halving lowers S the iterate is at the resolution of S: converged, x
 //!   kept;
-//! - at most `MAX_ITER` linearisations, then NoConvergence.
+//! - at most `MAX_ITER` steps, then NoConvergence.
 //!
 //! Start. TX (`tx::locate`) on the first four emission events. With N > 4
 //! and both TX roots admissible, the root with the smaller S over all N
@@ -60,9 +67,10 @@
 
 use super::batch::Lines;
 use super::status::Status;
-use super::tx::{choose, locate, RootRule};
+use super::tx::{choose, locate, Location, RootRule};
 use crate::dd::DD;
 use crate::spacetime::{is_finite, norm3, sub, Vec4};
+use faer::linalg::solvers::ColPivQr;
 use faer::prelude::*;
 use faer::Mat;
 
@@ -82,6 +90,26 @@ const S_REL: f64 = 4.0 * f64::EPSILON;
 /// resolution of S (noise-level step): no halvings, converged.
 const S_FLAT: f64 = 1e-12;
 
+/// Offsets from the double-double centre beyond this (m, any component)
+/// move the centre: below it the float64 residuals at the offset are exact
+/// to a few eps |y| <~ 1e-19 m (`Centre::at`).
+const RECENTRE_M: f64 = 1e-3;
+/// faer's solve uses a factorisation only while the iterate has moved by
+/// less than this times the shortest emission distance since J was formed:
+/// its rows (1, -n_A) are then the current ones to 1e-16 relative, so the
+/// fixed point J^T r = 0 is the same to float64 precision.
+const REUSE_REL: f64 = 1e-16;
+/// The semi-normal step (its gradient always the current one) reuses a
+/// factorisation while the iterate has moved by less than this times the
+/// shortest emission distance: J^T J then differs by <= ~2e-7 kappa(J)^2
+/// relative, which slows the linear convergence (rate ~ |r| / rho from the
+/// residuals' curvature anyway) by about as much for kappa(J) ~ 30.
+const REUSE_SEMI_REL: f64 = 1e-7;
+/// A step longer than this (m) that is more than half the previous one
+/// with an older factorisation refactors (steps made of float64 rounding,
+/// ~kappa(J) 1e-16 |r|, are far shorter).
+const CONTRACT_M: f64 = 1e-6;
+
 const NAN4: Vec4 = [DD::NAN; 4];
 
 /// One all-in-view fix.
@@ -91,7 +119,7 @@ pub struct LsqFix {
     pub event: Vec4,
     /// Post-fit residuals r_A (metres, float64), in input order.
     pub residuals: Vec<f64>,
-    /// Gauss–Newton linearisations used.
+    /// Gauss–Newton steps used.
     pub iterations: u8,
     pub status: Status,
 }
@@ -117,39 +145,130 @@ fn sum_sq(r: &[DD]) -> f64 {
     r.iter().map(|v| v.hi * v.hi).sum()
 }
 
-/// Jacobian rows (1, -n_A) and the right-hand side -r_A, float64.
-fn linearise(x: &Vec4, g: &[Vec4]) -> (Mat<f64>, Mat<f64>) {
-    let mut jac = Mat::<f64>::zeros(g.len(), 4);
-    let mut rhs = Mat::<f64>::zeros(g.len(), 1);
-    for (a, ga) in g.iter().enumerate() {
-        let d = sub(x, ga);
-        let rho = norm3(&d);
-        jac.write(a, 0, 1.0);
-        for (k, dk) in d.iter().enumerate().skip(1) {
-            jac.write(a, k, -(dk.hi / rho.hi));
-        }
-        rhs.write(a, 0, -(d[0] - rho).hi);
-    }
-    (jac, rhs)
+/// The light-cone equations around a double-double centre c: per
+/// satellite d_A = c_vec - x_A_vec and rho_A = |d_A| rounded to float64, and
+/// the double-double r_A(c). One pass of double-double arithmetic; the
+/// residuals and unit vectors at c + y for a float64 offset y are then
+/// float64 work (`at`).
+struct Centre {
+    c: Vec4,
+    d: Vec<[f64; 3]>,
+    rho: Vec<f64>,
+    r: Vec<DD>,
 }
 
-/// The Gauss–Newton step, or Err(RankDeficient) when J has rank < 4.
-fn gn_step(x: &Vec4, g: &[Vec4]) -> Result<[f64; 4], Status> {
-    let (jac, mut rhs) = linearise(x, g);
+impl Centre {
+    fn new(c: Vec4, g: &[Vec4]) -> Centre {
+        let (mut d, mut rho, mut r) = (Vec::with_capacity(g.len()), Vec::with_capacity(g.len()), Vec::new());
+        r.reserve(g.len());
+        for ga in g {
+            let v = sub(&c, ga);
+            let n = norm3(&v);
+            d.push([v[1].hi, v[2].hi, v[3].hi]);
+            rho.push(n.hi);
+            r.push(v[0] - n);
+        }
+        Centre { c, d, rho, r }
+    }
+
+    /// r_A(c + y) = r_A(c) + y^0 - (|d_A + y_vec| - rho_A), the difference of
+    /// norms as (2 d_A . y + |y|^2) / (|d_A + y| + rho_A), so that its error
+    /// is a few eps |y| (plus r_A(c)'s double-double error), and the unit
+    /// vectors n_A = (d_A + y_vec) / |d_A + y_vec| of the Jacobian rows.
+    fn at(&self, y: &[f64; 4], r: &mut [f64], n: &mut [[f64; 3]]) {
+        let yy = y[1] * y[1] + y[2] * y[2] + y[3] * y[3];
+        for (a, (d, &rho)) in self.d.iter().zip(&self.rho).enumerate() {
+            let w = [d[0] + y[1], d[1] + y[2], d[2] + y[3]];
+            let rw = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+            let dy = 2.0 * (d[0] * y[1] + d[1] * y[2] + d[2] * y[3]) + yy;
+            r[a] = (self.r[a] + (y[0] - dy / (rw + rho))).hi;
+            n[a] = [w[0] / rw, w[1] / rw, w[2] / rw];
+        }
+    }
+}
+
+/// J = rows (1, -n_A) factored by faer's column-pivoted QR, J P = Q R.
+pub(crate) struct Factored {
+    qr: ColPivQr<f64>,
+    /// R (4 x 4, upper) and P's forward array: column j of J P is column
+    /// `perm[j]` of J.
+    r: [[f64; 4]; 4],
+    perm: [usize; 4],
+    /// |R_44| >= SEMI_NORMAL_TOL |R_11|: the step by the semi-normal equations.
+    semi_normal: bool,
+}
+
+/// kappa(J) below ~1e6 (|R_44| / |R_11| above this): steps by the
+/// semi-normal equations R^T R z = -P^T J(x)^T r(x) with the gradient at the
+/// current iterate, so that an older factorisation only preconditions: the
+/// fixed point J^T r = 0 is the current J's, and the rate of convergence
+/// grows by the relative change of J since it was factored (plus the
+/// semi-normal error ~kappa^2 eps <= 1e-4); worse conditioned J is solved by
+/// faer's Q^T r of a J factored at the iterate itself.
+const SEMI_NORMAL_TOL: f64 = 1e-6;
+
+/// Factors J with rows (1, -n_A), or Err(RankDeficient) when it has
+/// rank < 4 (to `RANK_TOL`).
+pub(crate) fn factor(n: &[[f64; 3]]) -> Result<Factored, Status> {
+    let jac = Mat::<f64>::from_fn(n.len(), 4, |a, k| if k == 0 { 1.0 } else { -n[a][k - 1] });
     let qr = jac.col_piv_qr();
-    let r = qr.compute_thin_r();
-    let (d0, d3) = (r.read(0, 0).abs(), r.read(3, 3).abs());
+    let rm = qr.compute_thin_r();
+    let (d0, d3) = (rm.read(0, 0).abs(), rm.read(3, 3).abs());
     #[allow(clippy::neg_cmp_op_on_partial_ord)] // a NaN diagonal counts as rank-deficient
     if !(d3 > RANK_TOL * d0) {
         return Err(Status::RankDeficient);
     }
-    qr.solve_lstsq_in_place(rhs.as_mut());
-    let dx = [rhs.read(0, 0), rhs.read(1, 0), rhs.read(2, 0), rhs.read(3, 0)];
+    let r: [[f64; 4]; 4] = std::array::from_fn(|i| std::array::from_fn(|j| if j >= i { rm.read(i, j) } else { 0.0 }));
+    let fwd = qr.col_permutation().arrays().0;
+    let perm = [fwd[0], fwd[1], fwd[2], fwd[3]];
+    Ok(Factored { semi_normal: d3 >= SEMI_NORMAL_TOL * d0, qr, r, perm })
+}
+
+/// The Gauss–Newton step for residuals r and unit vectors n at the
+/// iterate: min |J dx + r| for the factored J (see `SEMI_NORMAL_TOL`).
+pub(crate) fn gn_step(f: &Factored, r: &[f64], n: &[[f64; 3]]) -> Result<[f64; 4], Status> {
+    let dx = if f.semi_normal {
+        // b = -P^T J^T r; R^T w = b; R z = w; dx = P z
+        let mut g = [0.0; 4];
+        for (na, ra) in n.iter().zip(r) {
+            g[0] -= ra;
+            for k in 0..3 {
+                g[k + 1] += na[k] * ra;
+            }
+        }
+        let b: [f64; 4] = std::array::from_fn(|j| g[f.perm[j]]);
+        let mut w = [0.0; 4];
+        for i in 0..4 {
+            w[i] = (b[i] - (0..i).map(|k| f.r[k][i] * w[k]).sum::<f64>()) / f.r[i][i];
+        }
+        let mut z = [0.0; 4];
+        for i in (0..4).rev() {
+            z[i] = (w[i] - (i + 1..4).map(|k| f.r[i][k] * z[k]).sum::<f64>()) / f.r[i][i];
+        }
+        let mut dx = [0.0; 4];
+        for j in 0..4 {
+            dx[f.perm[j]] = z[j];
+        }
+        dx
+    } else {
+        let mut rhs = Mat::<f64>::from_fn(r.len(), 1, |a, _| -r[a]);
+        f.qr.solve_lstsq_in_place(rhs.as_mut());
+        [rhs.read(0, 0), rhs.read(1, 0), rhs.read(2, 0), rhs.read(3, 0)]
+    };
     if dx.iter().all(|v| v.is_finite()) {
         Ok(dx)
     } else {
         Err(Status::NotFinite)
     }
+}
+
+/// The step by faer's least-squares solve alone (the oracle of the
+/// semi-normal step in the tests).
+#[cfg(test)]
+pub(crate) fn faer_step(f: &Factored, r: &[f64]) -> [f64; 4] {
+    let mut rhs = Mat::<f64>::from_fn(r.len(), 1, |a, _| -r[a]);
+    f.qr.solve_lstsq_in_place(rhs.as_mut());
+    [rhs.read(0, 0), rhs.read(1, 0), rhs.read(2, 0), rhs.read(3, 0)]
 }
 
 fn add_f64(x: &Vec4, dx: &[f64; 4], s: f64) -> Vec4 {
@@ -214,20 +333,28 @@ pub fn bancroft(g: &[Vec4]) -> Vec<Vec4> {
         .collect()
 }
 
-/// The starting event and the status it carries (see the module docs).
-fn start(g: &[Vec4], rule: &RootRule) -> Result<(Vec4, Status), Status> {
-    let n = g.len();
+/// The starting centre and the status it carries (see the module docs).
+fn start(g: &[Vec4], rule: &RootRule) -> Result<(Centre, Status), Status> {
     let loc = locate(&[g[0], g[1], g[2], g[3]]);
-    if loc.base == Status::Ok && loc.admissible == [true, true] && !loc.double_root && n > 4 {
-        let s = loc.roots.map(|x| sum_sq(&residuals(&x, g)));
-        if s[0] < s[1] {
-            return Ok((loc.roots[0], Status::Ok));
+    if loc.base == Status::Ok && loc.admissible == [true, true] && !loc.double_root && g.len() > 4 {
+        // the centres' residuals are those of `residuals`: S of each root
+        let [c0, c1] = loc.roots.map(|x| Centre::new(x, g));
+        let (s0, s1) = (sum_sq(&c0.r), sum_sq(&c1.r));
+        if s0 < s1 {
+            return Ok((c0, Status::Ok));
         }
-        if s[1] < s[0] {
-            return Ok((loc.roots[1], Status::Ok));
+        if s1 < s0 {
+            return Ok((c1, Status::Ok));
         }
     }
-    let (x, st) = choose(&loc, rule);
+    let (x, st) = start_event(g, &loc, rule)?;
+    Ok((Centre::new(x, g), st))
+}
+
+/// The start without two admissible roots to tell apart by S: TX's choice, or Bancroft.
+fn start_event(g: &[Vec4], loc: &Location, rule: &RootRule) -> Result<(Vec4, Status), Status> {
+    let n = g.len();
+    let (x, st) = choose(loc, rule);
     if is_finite(&x) {
         let st = if n == 4 && st == Status::TwoAdmissible { st } else { Status::Ok };
         return Ok((x, st));
@@ -242,6 +369,58 @@ fn start(g: &[Vec4], rule: &RootRule) -> Result<(Vec4, Status), Status> {
     }
 }
 
+/// S = sum r_A^2 of float64 residuals.
+fn sum_sq64(r: &[f64]) -> f64 {
+    r.iter().map(|v| v * v).sum()
+}
+
+/// The iterate c + y: its double-double centre, float64 offset, residuals
+/// and unit vectors there, and S.
+struct Iterate {
+    cen: Centre,
+    y: [f64; 4],
+    r: Vec<f64>,
+    n: Vec<[f64; 3]>,
+    s: f64,
+}
+
+impl Iterate {
+    fn new(c: Vec4, g: &[Vec4]) -> Iterate {
+        Iterate::at_centre(Centre::new(c, g))
+    }
+
+    fn at_centre(cen: Centre) -> Iterate {
+        let k = cen.d.len();
+        let (mut r, mut n) = (vec![0.0; k], vec![[0.0; 3]; k]);
+        let y = [0.0; 4];
+        cen.at(&y, &mut r, &mut n);
+        let s = sum_sq64(&r);
+        Iterate { cen, y, r, n, s }
+    }
+
+    /// The event c + y in double-double.
+    fn event(&self) -> Vec4 {
+        add_f64(&self.cen.c, &self.y, 1.0)
+    }
+
+    /// Move to the offset y (its residuals r, unit vectors n, S already
+    /// evaluated); past `RECENTRE_M` the centre moves there (one
+    /// double-double pass).
+    fn take(&mut self, y: [f64; 4], r: &mut Vec<f64>, n: &mut Vec<[f64; 3]>, s: f64, g: &[Vec4]) {
+        self.y = y;
+        std::mem::swap(&mut self.r, r);
+        std::mem::swap(&mut self.n, n);
+        self.s = s;
+        if y.iter().any(|v| v.abs() > RECENTRE_M) {
+            *self = Iterate::new(self.event(), g);
+        }
+    }
+
+    fn fix(&self, it: usize, status: Status) -> LsqFix {
+        LsqFix { event: self.event(), residuals: self.r.clone(), iterations: it as u8, status }
+    }
+}
+
 /// The least-squares event of N >= 4 emission events (see the module docs).
 pub fn locate_lsq(g: &[Vec4], rule: &RootRule) -> LsqFix {
     let n = g.len();
@@ -251,51 +430,87 @@ pub fn locate_lsq(g: &[Vec4], rule: &RootRule) -> LsqFix {
     if n < 4 {
         return LsqFix::failed(n, 0, Status::RankDeficient);
     }
-    let (mut x, st) = match start(g, rule) {
+    let (cen, st) = match start(g, rule) {
         Ok(v) => v,
         Err(s) => return LsqFix::failed(n, 0, s),
     };
-    let mut r = residuals(&x, g);
-    let mut s = sum_sq(&r);
+    let mut x = Iterate::at_centre(cen);
+    let (mut rn, mut nn) = (vec![0.0; n], vec![[0.0; 3]; n]);
+    let mut qr: Option<Factored> = None;
+    // distance moved since J was factored (infinite: factor now)
+    let mut moved = f64::INFINITY;
     let mut prev_step = f64::INFINITY;
     for it in 1..=MAX_ITER {
-        let dx = match gn_step(&x, g) {
+        let rho_min = x.cen.rho.iter().fold(f64::INFINITY, |m, &v| m.min(v));
+        let fresh = |qr: &mut Option<Factored>, moved: &mut f64| -> Result<(), Status> {
+            *qr = Some(factor(&x.n)?);
+            *moved = 0.0;
+            Ok(())
+        };
+        #[allow(clippy::neg_cmp_op_on_partial_ord)] // a NaN distance refactors
+        let stale = match &qr {
+            None => true,
+            Some(f) => !(moved <= if f.semi_normal { REUSE_SEMI_REL } else { REUSE_REL } * rho_min),
+        };
+        if stale {
+            if let Err(e) = fresh(&mut qr, &mut moved) {
+                return LsqFix::failed(n, it, e);
+            }
+        }
+        let step_of = |qr: &Option<Factored>| match qr {
+            Some(f) => gn_step(f, &x.r, &x.n),
+            None => unreachable!("factored above"),
+        };
+        let mut dx = match step_of(&qr) {
             Ok(dx) => dx,
             Err(e) => return LsqFix::failed(n, it, e),
         };
-        let size = x.iter().fold(0.0f64, |m, c| m.max(c.hi.abs())) + 1.0;
-        let step = dx.iter().fold(0.0f64, |m, c| m.max(c.abs()));
-        let done = |x: Vec4| {
-            let r = residuals(&x, g);
-            LsqFix { event: x, residuals: r.iter().map(|v| v.hi).collect(), iterations: it as u8, status: st }
-        };
-        if step <= STEP_TOL * size {
-            return done(add_f64(&x, &dx, 1.0));
+        let norm_inf = |v: &[f64; 4]| v.iter().fold(0.0f64, |m, c| m.max(c.abs()));
+        if moved > 0.0 && norm_inf(&dx) > CONTRACT_M && norm_inf(&dx) > 0.5 * prev_step {
+            // an older factorisation that does not make the steps contract:
+            // factor J here
+            if let Err(e) = fresh(&mut qr, &mut moved) {
+                return LsqFix::failed(n, it, e);
+            }
+            dx = match step_of(&qr) {
+                Ok(dx) => dx,
+                Err(e) => return LsqFix::failed(n, it, e),
+            };
         }
-        let xn = add_f64(&x, &dx, 1.0);
-        let rn = residuals(&xn, g);
-        let sn = sum_sq(&rn);
-        if sn < s * (1.0 - S_REL) {
-            (x, r, s, prev_step) = (xn, rn, sn, step);
+        let size = (0..4).fold(0.0f64, |m, k| m.max((x.cen.c[k].hi + x.y[k]).abs())) + 1.0;
+        let step = dx.iter().fold(0.0f64, |m, c| m.max(c.abs()));
+        let offset = |h: f64| -> [f64; 4] { std::array::from_fn(|k| x.y[k] + dx[k] * h) };
+        let yn = offset(1.0);
+        x.cen.at(&yn, &mut rn, &mut nn);
+        let sn = sum_sq64(&rn);
+        if step <= STEP_TOL * size {
+            x.take(yn, &mut rn, &mut nn, sn, g);
+            return x.fix(it, st);
+        }
+        if sn < x.s * (1.0 - S_REL) {
+            x.take(yn, &mut rn, &mut nn, sn, g);
+            (prev_step, moved) = (step, moved + step);
             continue;
         }
-        if sn <= s * (1.0 + S_FLAT) {
+        if sn <= x.s * (1.0 + S_FLAT) {
             // S cannot judge a step this small: take it; real steps contract
             // (linearly, rate ~ |r| curvature), float64 rounding steps do not
+            x.take(yn, &mut rn, &mut nn, sn, g);
             if step > 0.5 * prev_step {
-                return done(xn);
+                return x.fix(it, st);
             }
-            (x, r, s, prev_step) = (xn, rn, sn, step);
+            (prev_step, moved) = (step, moved + step);
             continue;
         }
         let mut h = 0.5;
         let mut accepted = false;
         for _ in 0..HALVINGS {
-            let xn = add_f64(&x, &dx, h);
-            let rn = residuals(&xn, g);
-            let sn = sum_sq(&rn);
-            if sn < s * (1.0 - S_REL) {
-                (x, r, s, prev_step) = (xn, rn, sn, step * h);
+            let yh = offset(h);
+            x.cen.at(&yh, &mut rn, &mut nn);
+            let sn = sum_sq64(&rn);
+            if sn < x.s * (1.0 - S_REL) {
+                x.take(yh, &mut rn, &mut nn, sn, g);
+                (prev_step, moved) = (step * h, moved + step * h);
                 accepted = true;
                 break;
             }
@@ -303,7 +518,7 @@ pub fn locate_lsq(g: &[Vec4], rule: &RootRule) -> LsqFix {
         }
         if !accepted {
             // S is at its resolution: the residuals are rounding noise
-            return LsqFix { event: x, residuals: r.iter().map(|v| v.hi).collect(), iterations: it as u8, status: st };
+            return x.fix(it, st);
         }
     }
     LsqFix::failed(n, MAX_ITER, Status::NoConvergence)

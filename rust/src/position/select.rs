@@ -23,6 +23,10 @@
 //! score >= lo > T_r >= s, so it can neither beat nor tie s), else
 //! T_{r+1} = s (or +inf when nothing confirmed yet). Every tuple is
 //! confirmed at most once, so the work is bounded by C(V, 4) of each.
+//! For `MaxJ` round 1 runs alone first, without screening every tuple
+//! (`max_j_first_round`: triples whose bound on |J| cannot reach T_0 are
+//! skipped whole); when it settles the choice that is the answer, else all
+//! rounds run as above.
 //!
 //! Screening margins (float64 unit roundoff eps = 1.1e-16):
 //! - J: screen J = D / prod f_A with D = (n_2 - n_1) . ((n_3 - n_1) x (n_4 -
@@ -312,18 +316,20 @@ fn dd_screen(s: [&Sat; 4], dn: f64) -> (f64, f64) {
     (lo, hi)
 }
 
+/// The interval of -|J| around a screen value j of J (module notes).
+fn max_j_interval(j: f64) -> (f64, f64) {
+    if !j.is_finite() {
+        return ANY;
+    }
+    let m = 1e-9 * j.abs() + 1e-12;
+    (-j.abs() - m, -j.abs() + m)
+}
+
 /// The screen interval of one tuple's score.
 fn screen(rule: Rule, s: [&Sat; 4]) -> (f64, f64) {
     let dn = d_det(s);
     match rule {
-        Rule::MaxJ => {
-            let j = dn * s[0].inv_f * s[1].inv_f * s[2].inv_f * s[3].inv_f;
-            if !j.is_finite() {
-                return ANY;
-            }
-            let m = 1e-9 * j.abs() + 1e-12;
-            (-j.abs() - m, -j.abs() + m)
-        }
+        Rule::MaxJ => max_j_interval(dn * s[0].inv_f * s[1].inv_f * s[2].inv_f * s[3].inv_f),
         Rule::MinGdop => {
             let g = gdop_screen(s);
             if !g.is_finite() {
@@ -378,11 +384,22 @@ fn n_tuples(v: usize) -> usize {
     }
 }
 
+/// The screen intervals of every tuple, in `for_tuples` order.
+fn screen_all(rule: Rule, sats: &[Sat]) -> Vec<(f64, f64)> {
+    let mut bounds: Vec<(f64, f64)> = Vec::with_capacity(n_tuples(sats.len()));
+    for_tuples(sats.len(), |_, t| bounds.push(screen(rule, t.map(|i| &sats[i]))));
+    bounds
+}
+
 /// The best tuple (positions into `sats`) by screening and confirmation.
 fn best_tuple(rule: Rule, event: &Vec4, sats: &[Sat]) -> Option<[usize; 4]> {
+    if rule == Rule::MaxJ {
+        if let Some(t) = max_j_first_round(event, sats) {
+            return Some(t);
+        }
+    }
     let v = sats.len();
-    let mut bounds: Vec<(f64, f64)> = Vec::with_capacity(n_tuples(v));
-    for_tuples(v, |_, t| bounds.push(screen(rule, t.map(|i| &sats[i]))));
+    let bounds = screen_all(rule, sats);
     let mut thr = bounds.iter().map(|b| b.1).fold(f64::INFINITY, f64::min);
     let mut done = f64::NEG_INFINITY;
     let mut first = true;
@@ -393,11 +410,7 @@ fn best_tuple(rule: Rule, event: &Vec4, sats: &[Sat]) -> Option<[usize; 4]> {
             // NaN lo: surely not eligible; never confirmed
             let fresh = if first { lo <= thr } else { lo > done && lo <= thr };
             if fresh {
-                if let Some(sc) = confirm(rule, event, t.map(|i| &sats[i])) {
-                    if best.map_or(true, |(bs, bt)| sc < bs || (sc == bs && t < bt)) {
-                        best = Some((sc, t));
-                    }
-                }
+                consider(rule, event, sats, t, &mut best);
             }
         });
         match best {
@@ -410,6 +423,92 @@ fn best_tuple(rule: Rule, event: &Vec4, sats: &[Sat]) -> Option<[usize; 4]> {
         thr = best.map_or(f64::INFINITY, |b| b.0);
     }
     best.map(|b| b.1)
+}
+
+/// Confirms tuple t and keeps the better of it and `best` (ties: the
+/// lexicographically smaller tuple).
+fn consider(rule: Rule, event: &Vec4, sats: &[Sat], t: [usize; 4], best: &mut Option<(f64, [usize; 4])>) {
+    if let Some(sc) = confirm(rule, event, t.map(|i| &sats[i])) {
+        if best.map_or(true, |(bs, bt)| sc < bs || (sc == bs && t < bt)) {
+            *best = Some((sc, t));
+        }
+    }
+}
+
+/// Per (a, b, c) of the `MaxJ` screen: N = (e_b - e_a) x (e_c - e_a),
+/// N . e_a, inv_f_a inv_f_b inv_f_c and a bound on the screen |j| of every
+/// (a, b, c, d).
+struct Triple {
+    t: [usize; 3],
+    n: [f64; 3],
+    n_a: f64,
+    f: f64,
+    bound: f64,
+}
+
+/// Round 1 of `best_tuple` for `MaxJ`, without the other rounds' bounds:
+/// the tuples with lo <= T_0 = min hi, confirmed; their best when it is at
+/// most T_0 (then `best_tuple`'s rounds stop after round 1 with it), else
+/// None (`best_tuple` then runs every round).
+///
+/// Screen value: j = (N . e_d - N . e_a) (inv_f_a inv_f_b inv_f_c inv_f_d),
+/// D = N . (e_d - e_a) being `d_det`'s triple product in cyclic order (its
+/// float64 error is of the same few eps |N| ~ 1e-15 as `d_det`'s, inside
+/// the margin of the module notes). The set lo <= T_0 does not depend on
+/// the order in which tuples are screened (nor do the confirmations, ties
+/// going to the smaller tuple), so the triples are screened from the one
+/// with the largest bound on down, and a triple whose bound B gives
+/// lo(B) > T (the running min of hi; lo decreases with |j|) is skipped
+/// whole: lo >= lo(B) > T >= T_0 for each of its tuples. Bound: |N . e_d -
+/// N . e_a| <= |N| + |N . e_a| for unit e_d, times 1 + 1e-12 for rounding.
+fn max_j_first_round(event: &Vec4, sats: &[Sat]) -> Option<[usize; 4]> {
+    let v = sats.len();
+    let mut max_f_after = vec![0.0f64; v + 1];
+    for i in (0..v).rev() {
+        max_f_after[i] = max_f_after[i + 1].max(sats[i].inv_f.abs());
+    }
+    let mut triples: Vec<Triple> = Vec::with_capacity(v * (v - 1) * (v - 2) / 6);
+    for a in 0..v {
+        for b in a + 1..v {
+            let ba = diff(sats[b].e, sats[a].e);
+            let fab = sats[a].inv_f * sats[b].inv_f;
+            for c in b + 1..v - 1 {
+                let n = cross(ba, diff(sats[c].e, sats[a].e));
+                let n_a = dot(n, sats[a].e);
+                let f = fab * sats[c].inv_f;
+                let bound = (dot(n, n).sqrt() + n_a.abs()) * (f.abs() * max_f_after[c + 1]) * (1.0 + 1e-12);
+                triples.push(Triple { t: [a, b, c], n, n_a, f, bound });
+            }
+        }
+    }
+    let top = (0..triples.len()).fold(0, |m, i| if triples[i].bound > triples[m].bound { i } else { m });
+    triples.swap(0, top);
+    let mut thr = f64::INFINITY;
+    let mut cands: Vec<(f64, [usize; 4])> = Vec::new();
+    for tr in &triples {
+        // a non-finite bound has lo = -inf: screened
+        if max_j_interval(tr.bound).0 > thr {
+            continue;
+        }
+        let [a, b, c] = tr.t;
+        for (d, sd) in sats.iter().enumerate().skip(c + 1) {
+            let (lo, hi) = max_j_interval((dot(tr.n, sd.e) - tr.n_a) * (tr.f * sd.inv_f));
+            thr = thr.min(hi);
+            if lo <= thr {
+                cands.push((lo, [a, b, c, d]));
+            }
+        }
+    }
+    let mut best = None;
+    for &(lo, t) in &cands {
+        if lo <= thr {
+            consider(Rule::MaxJ, event, sats, t, &mut best);
+        }
+    }
+    match best {
+        Some((s, t)) if s <= thr => Some(t),
+        _ => None,
+    }
 }
 
 /// The chosen tuple's U-error (as `u_error`, from the given tau).

@@ -779,3 +779,34 @@ fn selection_fill_is_independent_of_chunk_and_threads() {
         assert!(got.iter().zip(&base).all(|(a, b)| a.to_bits() == *b), "threads {threads} chunk {chunk}");
     }
 }
+
+#[test]
+fn semi_normal_step_equals_faers_least_squares_solve() {
+    // oracle: faer's Householder solve (Q^T r, then R) of the same factored
+    // J, rows (1, -n_A) of random unit vectors, N = 4..12, kappa(J) up to the
+    // semi-normal cut 1e6: the steps agree to 1e-9 relative (the semi-normal
+    // error ~ kappa^2 eps; the step is a correction, so this only sets the
+    // convergence rate)
+    use super::least_squares::{factor, faer_step, gn_step};
+    let mut rng = Rng(41);
+    let mut semi = 0;
+    for i in 0..3000 {
+        let n = 4 + i % 9;
+        let spread = [1.0, 0.3, 0.05][i % 3];
+        let dirs: Vec<[f64; 3]> = (0..n)
+            .map(|_| {
+                let v = [rng.uniform(-spread, spread), rng.uniform(-spread, spread), 1.0];
+                let r = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+                v.map(|c| c / r)
+            })
+            .collect();
+        let r: Vec<f64> = (0..n).map(|_| rng.uniform(-1e3, 1e3)).collect();
+        let Ok(f) = factor(&dirs) else { continue };
+        let (a, b) = (gn_step(&f, &r, &dirs).unwrap(), faer_step(&f, &r));
+        let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let err = a.iter().zip(&b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+        assert!(err <= 1e-9 * scale, "case {i}: {a:?} vs {b:?}");
+        semi += (a != b) as usize;
+    }
+    assert!(semi > 1000, "the semi-normal path ran {semi} times");
+}

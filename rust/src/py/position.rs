@@ -7,7 +7,7 @@
 use super::worldlines::{read_dd_column, WorldLines};
 use crate::dd::DD;
 use crate::position::batch::{emission_events, emission_positions, fix_from, u_error, with_threads, Fix};
-use crate::position::dop::{dop_from, Dop};
+use crate::position::dop::{dop, dop_from, Dop};
 use crate::position::fill::{par_fill, Cols, Rows, Widths};
 use crate::position::jacobian::geometry;
 use crate::position::least_squares::locate_lsq_from;
@@ -17,7 +17,10 @@ use crate::position::tx::RootRule;
 use crate::position::xt::{emission_time, Emission};
 use crate::spacetime::Vec4;
 use crate::worldline::WorldLine;
-use numpy::{PyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray};
+use numpy::{
+    PyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray,
+    PyUntypedArrayMethods,
+};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use std::sync::Arc;
@@ -43,7 +46,7 @@ fn four_lines(name: &str, wl: &WorldLines) -> PyResult<Vec<Arc<dyn WorldLine>>> 
 /// `threads` threads (None: rayon's global pool); a pool that cannot be
 /// built or a column of the wrong length is a ValueError.
 #[allow(clippy::too_many_arguments)] // par_fill's six inputs plus the GIL token and the pool size
-fn fill<T, C, W>(
+pub(super) fn fill<T, C, W>(
     py: Python<'_>,
     threads: Option<usize>,
     n: usize,
@@ -511,7 +514,7 @@ fn lsq_locate(
 /// written into gdop, pdop, tdop (M,) f64 and status (M,) int8; `mask`
 /// (M*N,) bool as in `lsq_locate` (each user's own satellites; None: all).
 #[pyfunction]
-#[pyo3(signature = (events, tau, lines, gdop, pdop, tdop, status, chunk=64, threads=None, mask=None))]
+#[pyo3(signature = (events, tau, lines, gdop, pdop, tdop, status, chunk=64, threads=None, mask=None, points=None))]
 #[allow(clippy::too_many_arguments)] // one parameter per argument of the Python signature
 fn emission_dop(
     py: Python<'_>,
@@ -525,10 +528,25 @@ fn emission_dop(
     chunk: usize,
     threads: Option<usize>,
     mask: Option<PyReadonlyArray1<'_, bool>>,
+    points: Option<PyReadonlyArray2<'_, f64>>,
 ) -> PyResult<()> {
     let ls = all_in_view_lines("lines", lines)?;
     let k = ls.len();
     let ev: Vec<Vec4> = quads("events", &read_dd_column("events", &events)?)?;
+    let pts = match points.as_ref() {
+        None => None,
+        Some(p) => {
+            let flat = p.as_slice().map_err(|_| PyValueError::new_err("points: expected a C-contiguous array"))?;
+            if p.shape()[1] != 4 || flat.len() != ev.len() * k * 4 {
+                return Err(PyValueError::new_err(format!(
+                    "points: expected ({} x {k}, 4) values, got {:?}",
+                    ev.len(),
+                    p.shape()
+                )));
+            }
+            Some(flat)
+        }
+    };
     let taus = user_taus("tau", read_dd_column("tau", &tau)?, k)?;
     if ev.len() != taus.len() {
         return Err(PyValueError::new_err(format!("events and tau: {} and {} users", ev.len(), taus.len())));
@@ -550,9 +568,17 @@ fn emission_dop(
         chunk,
         cols,
         &widths,
-        |i| match mask {
-            None => dop_from(&ev[i], &lr, &taus[i]),
-            Some(m) => {
+        |i| match (pts, mask) {
+            (Some(p), _) => {
+                // the given emission events of the user's satellites
+                let g: Vec<Vec4> = (0..k)
+                    .filter(|&a| mask.map_or(true, |u| u[i * k + a]))
+                    .map(|a| std::array::from_fn(|c| DD::from_f64(p[(i * k + a) * 4 + c])))
+                    .collect();
+                dop(&ev[i], &g)
+            }
+            (None, None) => dop_from(&ev[i], &lr, &taus[i]),
+            (None, Some(m)) => {
                 let (sl, st) = masked(&lr, &taus[i], &m[i * k..(i + 1) * k]);
                 dop_from(&ev[i], &sl, &st)
             }

@@ -4,9 +4,9 @@
 //! radians, c2t (M, 9) row-major matrices, emission (M * N, 3) GCRS m);
 //! results are written into preallocated flat (M * N,) outputs.
 
-use crate::position::batch::with_threads;
-use crate::position::fill::{par_fill, Cols, Widths};
-use crate::visibility::{sight, Receiver, RECEIVER_TOL_M, WGS84_A_M, WGS84_B_M};
+use super::position::fill;
+use crate::position::fill::{Cols, Widths};
+use crate::visibility::{may_rise_above, sight, Receiver, RECEIVER_TOL_M, WGS84_A_M, WGS84_B_M};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2, PyReadwriteArray1, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -28,6 +28,48 @@ fn rw<'py, T: numpy::Element>(name: &str, a: &Bound<'py, PyArray1<T>>) -> PyResu
 
 fn slice_mut<'a, T: numpy::Element>(name: &str, a: &'a mut PyReadwriteArray1<'_, T>) -> PyResult<&'a mut [T]> {
     a.as_slice_mut().map_err(|_| PyValueError::new_err(format!("{name}: the output array must be C-contiguous")))
+}
+
+/// The elevation pre-screen (`may_rise_above`) of M receivers given as
+/// rows of 14: ITRS position (m), geodetic latitude and longitude (rad) and
+/// the row-major C2T matrix; `out[k]` for every (receiver, point) pair of
+/// `emission` (M * N, 3), receiver-major: whether the point's elevation may
+/// be at least `min_deg` (non-finite points: true).
+#[pyfunction]
+#[pyo3(signature = (receivers, emission, out, min_deg, chunk=64, threads=None))]
+fn elevation_screen_kernel(
+    py: Python<'_>,
+    receivers: PyReadonlyArray2<'_, f64>,
+    emission: PyReadonlyArray2<'_, f64>,
+    out: Bound<'_, PyArray1<bool>>,
+    min_deg: f64,
+    chunk: usize,
+    threads: Option<usize>,
+) -> PyResult<()> {
+    let rows14: Vec<[f64; 14]> = rows("receivers", &receivers)?;
+    let em: Vec<[f64; 3]> = rows("emission", &emission)?;
+    let m = rows14.len();
+    if (m == 0 && !em.is_empty()) || (m > 0 && em.len() % m != 0) {
+        return Err(PyValueError::new_err(format!("emission: {} rows, not a multiple of {m} receivers", em.len())));
+    }
+    let n = em.len().checked_div(m).unwrap_or(0);
+    let rxs: Vec<Receiver> = rows14
+        .iter()
+        .map(|r| {
+            Receiver::new(
+                [r[0], r[1], r[2]],
+                r[3],
+                r[4],
+                [[r[5], r[6], r[7]], [r[8], r[9], r[10]], [r[11], r[12], r[13]]],
+            )
+        })
+        .collect();
+    let mut o = rw("out", &out)?;
+    let cols = Cols { bools: vec![slice_mut("out", &mut o)?], ..Default::default() };
+    let widths = Widths { bools: vec![1], ..Default::default() };
+    let sin_min = min_deg.to_radians().sin();
+    let screen = |k: usize| may_rise_above(&rxs[k / n], em[k], sin_min);
+    fill(py, threads, m * n, chunk.saturating_mul(n.max(1)), cols, &widths, screen, |v, r, j| r.bools(0, j, [*v]))
 }
 
 /// Elevation (deg), azimuth (deg), clears, visible and status of every
@@ -87,26 +129,14 @@ fn visibility_kernel(
         ..Default::default()
     };
     let widths = Widths { f64s: vec![1, 1], i8s: vec![1], bools: vec![1, 1], ..Default::default() };
-    py.allow_threads(|| {
-        with_threads(threads, || {
-            par_fill(
-                m * n,
-                chunk,
-                cols,
-                &widths,
-                |k| sight(&rxs[k / n], em[k], mask_deg),
-                |s, r, j| {
-                    r.f64(0, j, s.elevation_deg);
-                    r.f64(1, j, s.azimuth_deg);
-                    r.i8(0, j, [s.status.code()]);
-                    r.bools(0, j, [s.clears]);
-                    r.bools(1, j, [s.visible]);
-                },
-            )
-        })
+    let of_pair = |k: usize| sight(&rxs[k / n], em[k], mask_deg);
+    fill(py, threads, m * n, chunk.saturating_mul(n.max(1)), cols, &widths, of_pair, |s, r, j| {
+        r.f64(0, j, s.elevation_deg);
+        r.f64(1, j, s.azimuth_deg);
+        r.i8(0, j, [s.status.code()]);
+        r.bools(0, j, [s.clears]);
+        r.bools(1, j, [s.visible]);
     })
-    .map_err(|e| PyValueError::new_err(format!("threads: cannot build a pool: {e}")))?
-    .map_err(PyValueError::new_err)
 }
 
 /// `(a, b, tol)`: the WGS84 semi-axes and the receiver neighbourhood the
@@ -119,5 +149,6 @@ fn visibility_constants() -> (f64, f64, f64) {
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(visibility_kernel, m)?)?;
     m.add_function(wrap_pyfunction!(visibility_constants, m)?)?;
+    m.add_function(wrap_pyfunction!(elevation_screen_kernel, m)?)?;
     Ok(())
 }
