@@ -18,7 +18,8 @@ per user. Prints one table and the machine.
 
     python benchmarks/bench_receivers.py [--nside 64] [--repeats 3] [--threads N]
 
-``pairings(quick)`` returns the two ratios as rows of the shared benchmark
+The ratios (and ``met``) are of process CPU time, the wall times are printed
+beside them. ``pairings(quick)`` returns the two ratios as rows of the shared benchmark
 table (quantity, ours, peer, ratio, target, met).
 """
 
@@ -52,8 +53,12 @@ def _cpu() -> str:
     return platform.processor()
 
 
-def measure(nside: int, repeats: int, threads: int | None = None) -> tuple[dict[str, float], int, np.ndarray]:
-    """Best wall time (s) of each job, alternated in one process; the users; their number in view."""
+def measure(
+    nside: int, repeats: int, threads: int | None = None
+) -> tuple[dict[str, float], dict[str, float], int, np.ndarray]:
+    """Best wall and best process CPU time (s) of each job, alternated in one process; the users; their number
+    in view. CPU time (all threads) is the cost the ratios use: on a shared machine a long job's wall time
+    absorbs more of the other tenants' bursts than a short one's, CPU time much less."""
     npix = 12 * nside**2
     theta, phi = hp.pix2ang(nside, np.arange(npix))
     instant = utc_after(EPOCH, 19 * 3600.0, "epoch")
@@ -78,14 +83,16 @@ def measure(nside: int, repeats: int, threads: int | None = None) -> tuple[dict[
         ALL_JOB: in_view("all-in-view"),
     }
     best = {k: float("inf") for k in jobs}
+    cpu = dict(best)
     for _ in range(repeats):
         for name, job in jobs.items():  # alternated in one process
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             res = job()
             best[name] = min(best[name], time.perf_counter() - t0)
+            cpu[name] = min(cpu[name], time.process_time() - c0)
             del res
     n_vis = position_in_view(rx.events_dd, lines, select="max-j", visible_of=visible_of).n_visible
-    return best, npix, n_vis
+    return best, cpu, npix, n_vis
 
 
 FIXED_JOB = "fixed (u_errors, 4 satellites)"
@@ -97,7 +104,7 @@ TARGETS = {MAX_J_JOB: 10.0, ALL_JOB: 5.0}
 def pairings(quick: bool = False) -> list[dict]:
     """The issue's two cost ratios (ours / the fixed-tuple map), Nside 64 (quick: Nside 16), best of 3 (quick: 2)."""
     nside, repeats = (16, 2) if quick else (64, 3)
-    best, npix, _ = measure(nside, repeats)
+    _, best, npix, _ = measure(nside, repeats)
     fixed = best[FIXED_JOB]
     rows = []
     for job, what in ((MAX_J_JOB, "max-j surface map"), (ALL_JOB, "all-in-view map")):
@@ -105,9 +112,9 @@ def pairings(quick: bool = False) -> list[dict]:
         rows.append(
             {
                 "quantity": f"receivers: {what} vs the fixed-tuple map, Nside {nside}, "
-                "galileo-fs + gps-sps, cost ratio ours/peer (per user)",
-                "ours": f"{best[job] / npix * 1e6:.2f} µs/user",
-                "peer": f"{fixed / npix * 1e6:.2f} µs/user",
+                "galileo-fs + gps-sps, cost ratio ours/peer (CPU time per user)",
+                "ours": f"{best[job] / npix * 1e6:.2f} µs CPU/user",
+                "peer": f"{fixed / npix * 1e6:.2f} µs CPU/user",
                 "ratio": ratio,
                 "target": f"≤ {TARGETS[job]:g}×",
                 "met": bool(ratio <= TARGETS[job]),
@@ -122,18 +129,20 @@ def main() -> int:
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--threads", type=int, default=None, help="thread-pool size (default: rayon's global pool)")
     args = p.parse_args()
-    best, npix, n_vis = measure(args.nside, args.repeats, args.threads)
-    fixed = best[FIXED_JOB]
+    best, cpu, npix, n_vis = measure(args.nside, args.repeats, args.threads)
+    fixed, fixed_cpu = best[FIXED_JOB], cpu[FIXED_JOB]
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     print(f"commit {commit}; CPU {_cpu()}; Nside {args.nside} ({npix} users); best of {args.repeats}")
     print(f"in view per user: min {n_vis.min()}, median {int(np.median(n_vis))}, max {n_vis.max()}")
-    print(f"{'quantity':34s} {'best s':>9s} {'us/user':>9s} {'x fixed':>8s} {'target':>7s} {'met':>4s}")
+    head = ("wall s", "us/user", "x fixed", "CPU s", "us/user", "x fixed", "target", "met")
+    print(f"{'quantity':34s} " + " ".join(f"{h:>8s}" for h in head))
     for name, t in best.items():
-        ratio = t / fixed
+        ratio, c = cpu[name] / fixed_cpu, cpu[name]
         target = TARGETS.get(name)
         met = "" if target is None else ("yes" if ratio <= target else "no")
         tgt = "" if target is None else f"<= {target:g}"
-        print(f"{name:34s} {t:9.3f} {t / npix * 1e6:9.2f} {ratio:8.2f} {tgt:>7s} {met:>4s}")
+        us, cus = t / npix * 1e6, c / npix * 1e6
+        print(f"{name:34s} {t:8.3f} {us:8.2f} {t / fixed:8.2f} {c:8.3f} {cus:8.2f} {ratio:8.2f} {tgt:>8s} {met:>8s}")
     return 0
 
 
