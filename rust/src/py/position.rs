@@ -10,7 +10,7 @@ use crate::dd::DD;
 use crate::position::batch::{
     emission_events, emission_positions, fix_from, fix_on, u_error_on, with_threads, Fix, Lights, UError,
 };
-use crate::position::dop::{dop_from, Dop};
+use crate::position::dop::{dop, dop_from, Dop};
 use crate::position::fill::{par_fill, par_fill_batched, Cols, Rows, Widths};
 use crate::position::jacobian::geometry;
 use crate::position::lanes::{emission_times, fixes, u_errors as lanes_u_errors, GROUP};
@@ -21,7 +21,10 @@ use crate::position::tx::RootRule;
 use crate::position::xt::{emission_time_on, Emission};
 use crate::spacetime::Vec4;
 use crate::worldline::WorldLine;
-use numpy::{PyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray};
+use numpy::{
+    PyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray,
+    PyUntypedArrayMethods,
+};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use std::sync::Arc;
@@ -47,7 +50,7 @@ fn four_lines(name: &str, wl: &WorldLines) -> PyResult<Vec<Arc<dyn WorldLine>>> 
 /// `threads` threads (None: rayon's global pool); a pool that cannot be
 /// built or a column of the wrong length is a ValueError.
 #[allow(clippy::too_many_arguments)] // par_fill's six inputs plus the GIL token and the pool size
-fn fill<T, C, W>(
+pub(super) fn fill<T, C, W>(
     py: Python<'_>,
     threads: Option<usize>,
     n: usize,
@@ -607,7 +610,7 @@ fn lsq_locate(
 /// written into gdop, pdop, tdop (M,) f64 and status (M,) int8; `mask`
 /// (M*N,) bool as in `lsq_locate` (each user's own satellites; None: all).
 #[pyfunction]
-#[pyo3(signature = (events, tau, lines, gdop, pdop, tdop, status, chunk=64, threads=None, mask=None))]
+#[pyo3(signature = (events, tau, lines, gdop, pdop, tdop, status, chunk=64, threads=None, mask=None, points=None))]
 #[allow(clippy::too_many_arguments)] // one parameter per argument of the Python signature
 fn emission_dop(
     py: Python<'_>,
@@ -621,10 +624,25 @@ fn emission_dop(
     chunk: usize,
     threads: Option<usize>,
     mask: Option<PyReadonlyArray1<'_, bool>>,
+    points: Option<PyReadonlyArray2<'_, f64>>,
 ) -> PyResult<()> {
     let ls = all_in_view_lines("lines", lines)?;
     let k = ls.len();
     let ev: Vec<Vec4> = quads("events", &read_dd_column("events", &events)?)?;
+    let pts = match points.as_ref() {
+        None => None,
+        Some(p) => {
+            let flat = p.as_slice().map_err(|_| PyValueError::new_err("points: expected a C-contiguous array"))?;
+            if p.shape()[1] != 4 || flat.len() != ev.len() * k * 4 {
+                return Err(PyValueError::new_err(format!(
+                    "points: expected ({} x {k}, 4) values, got {:?}",
+                    ev.len(),
+                    p.shape()
+                )));
+            }
+            Some(flat)
+        }
+    };
     let taus = user_taus("tau", read_dd_column("tau", &tau)?, k)?;
     if ev.len() != taus.len() {
         return Err(PyValueError::new_err(format!("events and tau: {} and {} users", ev.len(), taus.len())));
@@ -646,9 +664,17 @@ fn emission_dop(
         chunk,
         cols,
         &widths,
-        |i| match mask {
-            None => dop_from(&ev[i], &lr, &taus[i]),
-            Some(m) => {
+        |i| match (pts, mask) {
+            (Some(p), _) => {
+                // the given emission events of the user's satellites
+                let g: Vec<Vec4> = (0..k)
+                    .filter(|&a| mask.is_none_or(|u| u[i * k + a]))
+                    .map(|a| std::array::from_fn(|c| DD::from_f64(p[(i * k + a) * 4 + c])))
+                    .collect();
+                dop(&ev[i], &g)
+            }
+            (None, None) => dop_from(&ev[i], &lr, &taus[i]),
+            (None, Some(m)) => {
                 let (sl, st) = masked(&lr, &taus[i], &m[i * k..(i + 1) * k]);
                 dop_from(&ev[i], &sl, &st)
             }
