@@ -23,7 +23,7 @@ rm -rf dist
 maturin build --release --out dist
 wheel=$(ls dist/rps_rs-*-abi3-*.whl)
 python -m pip uninstall --quiet --yes rps-rs 2>/dev/null || true
-python -m pip install --quiet "${wheel}[test,lint,docs]"
+python -m pip install --quiet "${wheel}[test,lint,docs,sweep]"
 
 step "python: ruff, mypy, stubtest"
 ruff check python tests scripts benchmarks docs

@@ -17,3 +17,7 @@ class EphemerisError(RpsError):
 
 class OutputError(RpsError):
     """An output directory cannot be created or written."""
+
+
+class ClusterError(RpsError):
+    """A Dask scheduler cannot be reached, or the cluster cannot be started."""

@@ -44,7 +44,14 @@ def map_title(quantity: str, *, t_hours: float, radius_km: float, satellites, ca
 
 
 def mollweide_figure(
-    values, *, title: str, unit: str, cutoff: float | None = None, cmap: str = "jet", flip: str = "geo"
+    values,
+    *,
+    title: str,
+    unit: str,
+    cutoff: float | None = None,
+    cmap: str = "jet",
+    flip: str = "geo",
+    scale: tuple | None = None,
 ):
     """Draw a RING-ordered HEALPix map in Mollweide projection.
 
@@ -65,6 +72,9 @@ def mollweide_figure(
         Colour map (default "jet").
     flip : str, optional
         ``"geo"``: the sphere seen from outside, longitude growing to the right.
+    scale : (float, float) or None, optional
+        Fixed colour-scale limits (e.g. shared by the frames of an animation); None: the
+        coloured pixels' own minimum and maximum.
 
     Returns
     -------
@@ -91,6 +101,8 @@ def mollweide_figure(
     coloured = shown[~(no_value | above)]
     lo = float(coloured.min()) if coloured.size else None
     hi = float(coloured.max()) if coloured.size else None
+    if scale is not None:
+        lo, hi = float(scale[0]), float(scale[1])
     grey = []
     if cutoff is not None:
         grey.append(f"{int(above.sum())} above {cutoff:g} {unit}")

@@ -57,11 +57,15 @@ __all__ = [
     "summarise",
     "uerror_map",
     "write_map_files",
+    "position_users",
     "STAGE_NAME",
+    "CHUNK_USERS",
 ]
 
 #: Perturbation cases of the paper preset; "nominal" gives the XT -> TX round-trip error.
 CASES = ("nominal", *PERTURBATION_CASES)
+#: Users per ``compute`` call of ``rps-rs map`` and of a sweep (progress granularity; no result depends on it).
+CHUNK_USERS = 1024
 #: Stage name of a map in its directory's manifest.
 STAGE_NAME = "uerror-map"
 _FLOAT_ARRAYS = ("delta_d_m", "delta_t_m", "jacobian", "tetra_volume")
@@ -251,6 +255,7 @@ def uerror_map(
     on_chunk: Callable[[int, int], None] | None = None,
     pdf: bool = False,
     solver_tag: str | None = None,
+    epoch: str | None = None,
 ) -> MapRun:
     """Compute and write one U-error map (see the module docstring for the callables and files).
 
@@ -287,6 +292,9 @@ def uerror_map(
     solver_tag : str or None, optional
         Identifies the solver in the manifest (default: the callables' qualified names),
         so another solver never reuses a map.
+    epoch : str or None, optional
+        The world lines' epoch when it is not the preset's (recorded in ``summary.json`` and the
+        image title; the solvers themselves carry it). None: the preset's, recorded nowhere.
 
     Returns
     -------
@@ -337,18 +345,9 @@ def uerror_map(
     t0 = time.perf_counter()
     worldlines = build_worldlines(satellites=sats, case=case, t_hours=hours)
     worldlines_wall_s = time.perf_counter() - t0
-
-    step = npix if chunk_size is None else chunk_size
-    parts, wall_s = [], 0.0
-    for start in range(0, npix, step):
-        stop = min(npix, start + step)
-        t0 = time.perf_counter()
-        part = compute(crowd.events_dd[start:stop], worldlines, direction)
-        wall_s += time.perf_counter() - t0
-        parts.append(_check_result(part, stop - start, codes))
-        if on_chunk is not None:
-            on_chunk(stop, npix)
-    arrays = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    arrays, wall_s = position_users(
+        crowd.events_dd, worldlines, direction, compute, codes=codes, chunk_size=chunk_size, on_chunk=on_chunk
+    )
 
     summary = summarise(arrays, codes)
     summary.update(
@@ -365,8 +364,66 @@ def uerror_map(
         status_codes=asdict(codes),
     )
     title = files.map_title("Δ_d (km)", t_hours=hours, radius_km=r_km, satellites=sats, case=case)
+    if epoch is not None:  # only a non-preset epoch is recorded, so the preset's files keep their bytes
+        summary["epoch"] = epoch
+        title += f"   epoch {epoch}"
     job.run_stage(STAGE_NAME, params, lambda st: write_map_files(st, arrays, summary, title, cutoff, pdf))
     return MapRun(job.path, summary, False)
+
+
+def position_users(
+    events_dd,
+    worldlines,
+    direction: str,
+    compute: Callable,
+    *,
+    codes: StatusCodes = StatusCodes(),
+    chunk_size: int | None = None,
+    on_chunk: Callable[[int, int], None] | None = None,
+) -> tuple[dict, float]:
+    """The positioning step of :func:`uerror_map`: ``compute`` over blocks of users, checked and joined.
+
+    Parameters
+    ----------
+    events_dd : numpy.ndarray, shape (N, 4, 2)
+        User events, metres, double-double.
+    worldlines : object
+        From ``build_worldlines``.
+    direction : {"paper", "receiver"}
+        Passed through to ``compute``.
+    compute : callable
+        ``compute(events_dd, worldlines, direction) -> mapping`` of (n,) arrays.
+    codes : StatusCodes, optional
+        Meaning of the status integers.
+    chunk_size : int or None, optional
+        Users per ``compute`` call (None: all at once).
+    on_chunk : callable or None, optional
+        ``on_chunk(done, total)`` after each block.
+
+    Returns
+    -------
+    arrays : dict
+        ``delta_d_m``, ``delta_t_m``, ``jacobian``, ``tetra_volume`` (float64) and ``status`` (int32), (N,).
+    wall_s : float
+        Time spent in ``compute``, s.
+
+    Raises
+    ------
+    rps_rs.RpsError
+        If ``compute`` breaks its contract.
+    """
+    npix = len(events_dd)
+    step = npix if chunk_size is None else chunk_size
+    parts, wall_s = [], 0.0
+    for start in range(0, npix, step):
+        stop = min(npix, start + step)
+        t0 = time.perf_counter()
+        part = compute(events_dd[start:stop], worldlines, direction)
+        wall_s += time.perf_counter() - t0
+        parts.append(_check_result(part, stop - start, codes))
+        if on_chunk is not None:
+            on_chunk(stop, npix)
+    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}, wall_s
 
 
 def write_map_files(st: stages.Stage, arrays: Mapping, summary: dict, title: str, cutoff, pdf: bool) -> None:

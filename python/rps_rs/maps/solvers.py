@@ -304,7 +304,9 @@ class RealSolvers:
 
     def tag(self) -> str:
         """What identifies these solvers in a stage manifest (another tag never reuses a map)."""
-        return f"rps_rs real solvers rtol={self.rtol:g} prograde={self.prograde}"
+        tag = f"rps_rs real solvers rtol={self.rtol:g} prograde={self.prograde}"
+        # the preset epoch is left out, so maps made before --epoch existed are still found complete
+        return tag if self.epoch == PRESET_EPOCH_UTC else f"{tag} epoch={self.epoch}"
 
 
 @functools.lru_cache(maxsize=32)

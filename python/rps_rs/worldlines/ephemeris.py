@@ -39,6 +39,7 @@ __all__ = [
     "Ephemeris",
     "BodyStates",
     "geocentric_states",
+    "validate_epoch",
 ]
 
 #: The paper preset's epoch (tau = 0 <-> t = 0).
@@ -249,3 +250,31 @@ def geocentric_states(epoch=PRESET_EPOCH_UTC, spk=None) -> BodyStates:
         eph = Ephemeris(spk)
         _CACHE[key] = eph
     return eph.geocentric(epoch)
+
+
+def validate_epoch(epoch, spk=None) -> str:
+    """``epoch`` unchanged if it is an ISO-8601 UTC string inside the kernel's span; ValueError otherwise.
+
+    The check the world lines would make, done before any work (the Moon and Sun are read at the epoch).
+
+    Parameters
+    ----------
+    epoch : str
+        ISO-8601 UTC date-time, e.g. ``"2024-03-20T00:00:00"``.
+    spk : str or None, optional
+        SPK kernel (None: DE421 from skyfield-data).
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ValueError
+        For a string that is no ISO date-time, an offset other than UTC, a date before 1960 or
+        outside the kernel.
+    """
+    if not isinstance(epoch, str):
+        raise ValueError(f"epoch {epoch!r} is not an ISO-8601 UTC date-time: expected e.g. '2018-12-13T17:00:00'")
+    geocentric_states(epoch, spk)
+    return epoch

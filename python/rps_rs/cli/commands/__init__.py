@@ -6,6 +6,6 @@ sets ``func`` to a function ``run(args) -> int``. Add new commands to
 ``COMMANDS`` below.
 """
 
-from . import emission, info, locate, map, orbit, paper, table, track
+from . import animate, emission, info, locate, map, orbit, paper, sweep, sweep_summary, table, track
 
-COMMANDS = [info, orbit, emission, locate, map, track, paper, table]
+COMMANDS = [info, orbit, emission, locate, map, track, paper, table, sweep, animate, sweep_summary]

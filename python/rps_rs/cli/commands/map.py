@@ -28,6 +28,13 @@ def register(sub) -> None:
         "gps-sps:A1 (with --select fixed, the default; the other rules choose among --constellations)",
     )
     p.add_argument("--t-hours", type=float, required=True, help="user coordinate time after the epoch, hours")
+    p.add_argument(
+        "--epoch",
+        default=None,
+        metavar="ISO_UTC",
+        help="UTC epoch of the world lines' t = 0 (tau = 0), e.g. 2024-03-20T00:00:00 (default the preset's "
+        "2018-12-13T17:00:00); the Moon and Sun are taken from DE421 at this epoch",
+    )
     p.add_argument("--radius-km", type=float, default=None, help="radius of the users' sphere, km")
     p.add_argument(
         "--surface",
@@ -107,6 +114,7 @@ def _run_in_view(args) -> int:
         visibility_on=args.visibility,
         satellites=args.satellites,
         pdf=args.pdf,
+        epoch=_epoch(args),
     )
     positional = (
         args.nside,
@@ -125,6 +133,13 @@ def _run_in_view(args) -> int:
         quiet=args.no_progress,
     )
     return _report(args, run_)
+
+
+def _epoch(args) -> str:
+    """``--epoch`` checked before any work (ISO UTC inside the ephemeris), or the preset's."""
+    from ...worldlines.ephemeris import PRESET_EPOCH_UTC, validate_epoch
+
+    return PRESET_EPOCH_UTC if args.epoch is None else validate_epoch(args.epoch)
 
 
 def _report(args, run_) -> int:
@@ -152,18 +167,22 @@ def run(args) -> int:
         raise ValueError("--radius-km is required unless --surface is given")
     from ...maps import pipeline as maps
     from ...maps.solvers import MAP_STATUS_CODES, RealSolvers
+    from ...worldlines.ephemeris import PRESET_EPOCH_UTC
     from ...worldlines.orbits import DEFAULT_RTOL
 
     satellites = maps.parse_satellites(args.satellites)
-    solvers = RealSolvers(rtol=DEFAULT_RTOL if args.rtol is None else args.rtol, prograde=args.prograde)
+    epoch = _epoch(args)
+    rtol = DEFAULT_RTOL if args.rtol is None else args.rtol
+    solvers = RealSolvers(epoch=epoch, rtol=rtol, prograde=args.prograde)
     solvers = solvers.covering(args.t_hours, maps.validate_case(args.case))  # the span follows the request
     solvers.validate_t_hours(args.t_hours, args.case)  # before any work
     kwargs = dict(
         build_worldlines=solvers.build_worldlines,
         codes=MAP_STATUS_CODES,
         pdf=args.pdf,
-        chunk_size=1024,
+        chunk_size=maps.CHUNK_USERS,
         solver_tag=solvers.tag(),
+        epoch=None if epoch == PRESET_EPOCH_UTC else epoch,
     )
     positional = (
         args.nside,

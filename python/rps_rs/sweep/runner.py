@@ -1,0 +1,250 @@
+"""Drive a sweep's maps through Dask distributed (or serially) into its Zarr store.
+
+:func:`run_sweep` validates every map, checks the output path, connects to a
+scheduler (or starts a :class:`distributed.LocalCluster` of worker processes),
+then creates or reopens the store and submits the maps that are not yet done
+and verified. Workers compute (:func:`rps_rs.sweep.worker.compute_map`); this
+process alone writes the store, one map at a time, marker last. Dask retries a
+map whose worker died (``retries``); a map counts only once its marker
+verifies, so Ctrl-C or a killed process leaves a store that a rerun completes.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import re
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Optional
+
+from ..errors import ClusterError, OutputError
+from ..io import outputs
+from .config import SweepConfig
+from .grid import expand
+from .store import prepare_store
+from .worker import compute_map, plan_map
+
+__all__ = ["SweepRun", "run_sweep", "check_target", "validate_scheduler", "CONNECT_TIMEOUT_S", "RETRIES"]
+
+#: Seconds to wait for a scheduler before giving up.
+CONNECT_TIMEOUT_S = 10.0
+#: Times Dask reruns a map whose worker died or failed.
+RETRIES = 3
+_ADDRESS = re.compile(r"^(tcp|tls)://[^\s:/]+:\d{1,5}$")
+
+
+@dataclass(frozen=True)
+class SweepRun:
+    """What a sweep did.
+
+    Attributes
+    ----------
+    path : pathlib.Path
+        The store.
+    n_maps : int
+        Maps in the grid.
+    n_computed : int
+        Maps computed and written by this run.
+    n_skipped : int
+        Maps found complete and verified, not recomputed.
+    dashboard : str or None
+        The Dask dashboard's address, when there was one.
+    wall_s : float
+        Wall time of the run, s.
+    """
+
+    path: Path
+    n_maps: int
+    n_computed: int
+    n_skipped: int
+    dashboard: Optional[str]
+    wall_s: float
+
+
+def validate_scheduler(address: str) -> str:
+    """``tcp://HOST:PORT`` (or ``tls://``) unchanged; ValueError otherwise."""
+    if not isinstance(address, str) or not _ADDRESS.match(address):
+        raise ValueError(f"--scheduler {address!r}: expected an address tcp://HOST:PORT, e.g. tcp://127.0.0.1:8786")
+    port = int(address.rsplit(":", 1)[1])
+    if not 1 <= port <= 65535:
+        raise ValueError(f"--scheduler {address!r}: port {port} outside 1..65535")
+    return address
+
+
+def check_target(path) -> None:
+    """Refuse, before any work, an output path that is a file or lies under one or an unwritable directory.
+
+    Nothing is created. (The store's own content is checked by :func:`~rps_rs.sweep.store.prepare_store`.)
+
+    Raises
+    ------
+    rps_rs.OutputError
+    """
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise OutputError(f"store path {str(p)!r} is a file, not a directory: choose another --out")
+    ancestor = p.parent
+    while not ancestor.exists():
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise OutputError(f"cannot create store {str(p)!r}: {str(ancestor)!r} is a file, not a directory")
+    target = p if p.is_dir() else ancestor
+    if not os.access(target, os.W_OK | os.X_OK):
+        raise OutputError(f"cannot write store {str(p)!r}: {str(target)!r} is not writable")
+
+
+def _dashboard_available() -> bool:
+    try:
+        import bokeh  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def _connect(scheduler: Optional[str], workers: int, timeout_s: float):
+    """(client, cluster or None); ClusterError if the scheduler cannot be reached within ``timeout_s``."""
+    from distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        try:
+            return Client(scheduler, timeout=f"{timeout_s}s"), None
+        except (OSError, TimeoutError) as exc:
+            raise ClusterError(
+                f"cannot reach the Dask scheduler {scheduler} within {timeout_s:g} s ({type(exc).__name__}); "
+                f"start one with `dask scheduler` or leave out --scheduler; nothing was written"
+            ) from None
+    threads = max(1, (os.cpu_count() or 1) // workers)
+    cluster = LocalCluster(
+        n_workers=workers,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=":0" if _dashboard_available() else None,
+        silence_logs=logging.ERROR,
+        # Rust threads per worker process: the cores shared out (no result depends on it)
+        env={"RAYON_NUM_THREADS": str(threads)},
+    )
+    try:
+        return Client(cluster), cluster
+    except BaseException:
+        cluster.close()
+        raise
+
+
+def _dashboard(client) -> Optional[str]:
+    try:
+        services = client.scheduler_info().get("services", {})
+    except Exception:  # an informational call; no dashboard is shown if it fails
+        return None
+    return client.dashboard_link if "dashboard" in services else None
+
+
+@outputs.signals_as_keyboard_interrupt()
+def run_sweep(
+    config: SweepConfig,
+    out,
+    *,
+    scheduler: Optional[str] = None,
+    workers: Optional[int] = None,
+    overwrite: bool = False,
+    connect_timeout_s: float = CONNECT_TIMEOUT_S,
+    on_progress: Optional[Callable[[int, int], None]] = None,
+    on_dashboard: Optional[Callable[[str], None]] = None,
+) -> SweepRun:
+    """Compute every map of ``config`` not yet in the store ``out`` and write it there.
+
+    Parameters
+    ----------
+    config : SweepConfig
+    out : str or pathlib.Path
+        ``STORE.zarr`` (created, or reopened to resume).
+    scheduler : str or None, optional
+        ``tcp://HOST:PORT`` of a running Dask scheduler (None: a LocalCluster on this machine).
+    workers : int or None, optional
+        LocalCluster worker processes (None: the cores; 0: no Dask, every map in this process).
+    overwrite : bool, optional
+        Replace a store made from another config.
+    connect_timeout_s : float, optional
+        How long to wait for ``scheduler``.
+    on_progress : callable or None, optional
+        ``on_progress(done, total)`` after each map written (total: the maps to compute).
+    on_dashboard : callable or None, optional
+        Called once with the dashboard's address, when there is one.
+
+    Returns
+    -------
+    SweepRun
+
+    Raises
+    ------
+    ValueError
+        Before any work: a bad map, a bad scheduler address or worker count, a store from another config.
+    rps_rs.OutputError
+        Before any work: an output path that is a file or cannot be written.
+    rps_rs.ClusterError
+        The scheduler cannot be reached (nothing is written).
+    KeyboardInterrupt
+        On Ctrl-C or SIGTERM; the store keeps every verified map.
+    """
+    t0 = time.perf_counter()
+    if scheduler is not None and workers is not None:
+        raise ValueError("--scheduler and --workers exclude each other (the scheduler's workers are used)")
+    if scheduler is not None:
+        validate_scheduler(scheduler)
+    n_workers = (os.cpu_count() or 1) if workers is None else workers
+    if isinstance(n_workers, bool) or not isinstance(n_workers, int) or not 0 <= n_workers <= 1024:
+        raise ValueError(f"--workers {workers!r}: expected an integer 0..1024 (0: no Dask, this process)")
+    specs = expand(config)
+    for spec in specs:
+        plan_map(config, spec)  # every map validated before any work
+    check_target(out)
+    client, cluster = (
+        (None, None) if n_workers == 0 and scheduler is None else _connect(scheduler, n_workers, connect_timeout_s)
+    )
+    try:
+        dashboard = None if client is None else _dashboard(client)
+        if dashboard is not None and on_dashboard is not None:
+            on_dashboard(dashboard)
+        store = prepare_store(out, config, overwrite=overwrite)
+        done = store.verified_done(specs)
+        pending = [s for s in specs if s.key() not in done]
+        if on_progress is not None:
+            on_progress(0, len(pending))
+        if client is None:
+            for i, spec in enumerate(pending, 1):
+                store.write_map(spec, compute_map(config, spec))
+                if on_progress is not None:
+                    on_progress(i, len(pending))
+        else:
+            _distributed(client, config, store, pending, on_progress)
+    finally:
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+    n_skipped = len(specs) - len(pending)
+    return SweepRun(store.path, len(specs), len(pending), n_skipped, dashboard, time.perf_counter() - t0)
+
+
+def _distributed(client, config: SweepConfig, store, pending, on_progress) -> None:
+    from distributed import as_completed
+
+    shared = client.scatter(config, broadcast=True)  # one copy per worker, not one per map
+    prefix = f"rps-map-{config.fingerprint()[:12]}"
+    by_key = {}
+    futures = []
+    for i, spec in enumerate(pending):
+        f = client.submit(
+            compute_map, shared, spec, key=f"{prefix}-{spec.key()}", pure=False, retries=RETRIES, priority=-i
+        )
+        by_key[f.key] = spec
+        futures.append(f)
+    try:
+        for n, (future, arrays) in enumerate(as_completed(futures, with_results=True), 1):
+            store.write_map(by_key[future.key], arrays)
+            future.release()
+            if on_progress is not None:
+                on_progress(n, len(pending))
+    finally:
+        client.cancel(futures)

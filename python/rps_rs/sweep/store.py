@@ -1,0 +1,289 @@
+"""The sweep's Zarr store: one xarray Dataset, one chunk per map, a verified completion marker per chunk.
+
+Layout of ``STORE.zarr`` (a Zarr directory store, opened by ``xarray.open_zarr``):
+
+* dimensions: the grid's axes (``epoch``, ``t_hours``, ``radius_km`` or ``height_m``,
+  ``case``, and ``constellation``, ``select`` when swept), then ``pixel`` (RING),
+  and ``slot`` (4) for ``chosen``;
+* variables ``delta_d_m``, ``delta_t_m``, ``jacobian``, ``tetra_volume`` (float64,
+  NaN where no value), ``status`` (int32), and for in-view maps ``n_visible``
+  (int16) and ``chosen`` (int32); chunks of one map (1 along every grid axis);
+* attributes ``rps_sweep_config`` (the validated config as JSON),
+  ``rps_sweep_fingerprint`` (its SHA-256), ``rps_sweep_versions`` and
+  ``rps_sweep_git``; nothing that changes between runs, so two runs of one config
+  give the same bytes;
+* ``rps-sweep-done/<key>.json``: one marker per finished map, written (atomically)
+  only after the map's chunks were written and read back with the SHA-256 the
+  marker records.
+
+A map counts as done only when its marker exists and its stored bytes hash to the
+marker's digests (:meth:`SweepStore.verified_done`), so a chunk cut short by a
+crash, a killed process or Ctrl-C is recomputed by the next run.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import tempfile
+import warnings
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from ..errors import OutputError
+from ..io import outputs
+from ..io.provenance import git_commit, software_versions
+from .config import SweepConfig
+from .grid import MapSpec
+from .worker import IN_VIEW_VARIABLES, VARIABLES
+
+__all__ = ["SweepStore", "prepare_store", "open_dataset", "MARKERS", "digest"]
+
+#: The markers' directory inside the store.
+MARKERS = "rps-sweep-done"
+_CONFIG_ATTR = "rps_sweep_config"
+_FINGERPRINT_ATTR = "rps_sweep_fingerprint"
+_SLOTS = 4
+
+
+def digest(values: np.ndarray) -> str:
+    """SHA-256 of an array's dtype, shape and C-order bytes."""
+    a = np.ascontiguousarray(values)
+    h = hashlib.sha256(f"{a.dtype.str}{a.shape}".encode())
+    h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def _variables(config: SweepConfig) -> dict:
+    return {**VARIABLES, **(IN_VIEW_VARIABLES if config.in_view else {})}
+
+
+def _versions() -> dict:
+    versions = software_versions()
+    for name in ("dask", "distributed", "xarray", "zarr"):
+        try:
+            versions[name] = __import__(name).__version__
+        except ImportError:  # pragma: no cover - the sweep extra installs them
+            versions[name] = None
+    return versions
+
+
+def _template(config: SweepConfig):
+    """The store's Dataset with lazy fill values: coordinates, variables, attributes, encodings."""
+    import dask.array as da
+    import xarray as xr
+
+    axes = config.axes()
+    npix = 12 * config.nside**2
+    dims = [n for n, _ in axes] + ["pixel"]
+    shape = [len(v) for _, v in axes] + [npix]
+    chunks = [1] * len(axes) + [npix]
+    coords = {n: np.array(list(v), dtype=object if isinstance(v[0], str) else np.float64) for n, v in axes}
+    coords["pixel"] = np.arange(npix, dtype=np.int64)
+    data_vars, encoding = {}, {}
+    for name, dtype in _variables(config).items():
+        fill = np.nan if np.dtype(dtype).kind == "f" else -1
+        d, s, c = list(dims), list(shape), list(chunks)
+        if name == "chosen":
+            d, s, c = [*d, "slot"], [*s, _SLOTS], [*c, _SLOTS]
+        data_vars[name] = (d, da.full(s, fill, dtype=dtype, chunks=c))
+        encoding[name] = {"chunks": tuple(c), "_FillValue": None}
+    for n in coords:
+        encoding[n] = {"_FillValue": None} if n != "pixel" else {}
+    attrs = {
+        _CONFIG_ATTR: json.dumps(config.canonical(), sort_keys=True),
+        _FINGERPRINT_ATTR: config.fingerprint(),
+        "rps_sweep_versions": json.dumps(_versions(), sort_keys=True),
+        "rps_sweep_git": json.dumps(git_commit(), sort_keys=True),
+        "rps_sweep_layout": "one chunk per map; a map counts once rps-sweep-done/<index>.json verifies it",
+    }
+    return xr.Dataset(data_vars, coords=coords, attrs=attrs), encoding
+
+
+def _read_attrs(path: Path) -> dict | None:
+    """The store's attributes, or None if ``path`` holds no sweep store."""
+    import zarr
+
+    try:
+        group = zarr.open_group(str(path), mode="r")
+    except Exception:  # zarr raises several kinds for a directory that is no store
+        return None
+    attrs = dict(group.attrs)
+    return attrs if _FINGERPRINT_ATTR in attrs else None
+
+
+def _check_writable(directory: Path) -> None:
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".rps-write-probe-", dir=directory)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise OutputError(f"store directory {str(directory)!r} is not writable: {exc.strerror or exc}") from None
+
+
+def prepare_store(path, config: SweepConfig, *, overwrite: bool = False) -> SweepStore:
+    """Check the output path, then create the store or reopen it to resume (before any map is computed).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        ``STORE.zarr``.
+    config : SweepConfig
+    overwrite : bool, optional
+        Replace a store made from another config (never a directory that is not a sweep store).
+
+    Returns
+    -------
+    SweepStore
+
+    Raises
+    ------
+    rps_rs.OutputError
+        If the path is a file, its parent cannot be created or written, or it is a non-empty
+        directory that holds no sweep store.
+    ValueError
+        If it holds a store made from another config and ``overwrite`` is False.
+    """
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise OutputError(f"store path {str(p)!r} is a file, not a directory: choose another --out")
+    try:
+        p.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"cannot create the store's directory {str(p.parent)!r}: {exc.strerror or exc}") from None
+    _check_writable(p.parent)
+    if p.is_dir() and any(p.iterdir()):
+        attrs = _read_attrs(p)
+        if attrs is None:
+            raise OutputError(f"{str(p)!r} exists and is not a sweep store: choose another --out (nothing removed)")
+        _check_writable(p)
+        if attrs[_FINGERPRINT_ATTR] == config.fingerprint():
+            return SweepStore(p, config)
+        if not overwrite:
+            raise ValueError(
+                f"store {str(p)!r} was made from another config (fingerprint {attrs[_FINGERPRINT_ATTR][:12]}, "
+                f"this one {config.fingerprint()[:12]}): pass --overwrite to replace it, or another --out"
+            )
+        shutil.rmtree(p)
+    elif p.is_dir():
+        p.rmdir()
+    _create(p, config)
+    return SweepStore(p, config)
+
+
+def _create(path: Path, config: SweepConfig) -> None:
+    """Write the store's metadata into a temporary directory, then rename it into place (atomic)."""
+    ds, encoding = _template(config)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.tmp-", dir=path.parent))
+    try:
+        with warnings.catch_warnings():
+            # consolidated metadata (one read opens the store) is zarr-python's extension of format 3
+            warnings.filterwarnings("ignore", message="Consolidated metadata", category=UserWarning)
+            ds.to_zarr(str(tmp), mode="w", compute=False, encoding=encoding, consolidated=True)
+        (tmp / MARKERS).mkdir()
+        os.replace(tmp, path)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def open_dataset(path):
+    """The store as an xarray Dataset (lazy) and its config; ValueError unless it is a sweep store.
+
+    Returns
+    -------
+    (xarray.Dataset, SweepConfig, SweepStore)
+    """
+    import xarray as xr
+
+    from .config import parse_config
+
+    p = Path(path)
+    attrs = _read_attrs(p) if p.is_dir() else None
+    if attrs is None:
+        raise ValueError(f"{str(p)!r} is not a sweep store (made by rps-rs sweep)")
+    config = parse_config(_config_table(json.loads(attrs[_CONFIG_ATTR])))
+    return xr.open_zarr(str(p)), config, SweepStore(p, config)
+
+
+def _config_table(canonical: Mapping) -> dict:
+    """The TOML table that gives back a canonical config."""
+    table = {k: v for k, v in canonical.items() if v is not None and k not in ("height_m",)}
+    if canonical.get("height_m") is not None:
+        table["surfaces"] = {"height_m": canonical["height_m"]}
+    else:
+        table.pop("mask_deg", None)
+    return table
+
+
+class SweepStore:
+    """An existing sweep store: write one map's chunks, verify and mark them, list the verified maps."""
+
+    def __init__(self, path: Path, config: SweepConfig):
+        self.path = Path(path)
+        self.config = config
+        self._group: Any = None
+
+    def _arrays(self):
+        import zarr
+
+        if self._group is None:
+            self._group = zarr.open_group(str(self.path), mode="r+")
+        return self._group
+
+    def _marker(self, spec: MapSpec) -> Path:
+        return self.path / MARKERS / f"{spec.key()}.json"
+
+    def write_map(self, spec: MapSpec, arrays: Mapping) -> None:
+        """Write one map's chunks, read them back, and only then its marker (atomically).
+
+        Raises
+        ------
+        rps_rs.OutputError
+            If the bytes read back differ from those written (the marker is not written).
+        """
+        group = self._arrays()
+        names = _variables(self.config)
+        digests = {}
+        for name, dtype in names.items():
+            values = np.asarray(arrays[name], dtype=dtype)
+            group[name][spec.index] = values
+            digests[name] = digest(values)
+        for name in names:
+            back = np.asarray(group[name][spec.index])
+            if digest(back) != digests[name]:
+                raise OutputError(f"store {str(self.path)!r}: map {spec.label()} {name} read back differs")
+        marker = {"index": list(spec.index), "coords": [list(c) for c in spec.coords], "sha256": digests}
+        outputs.write_json_atomic(self._marker(spec), marker)
+
+    def is_verified(self, spec: MapSpec) -> bool:
+        """True if the map's marker exists and its stored bytes hash to the marker's digests."""
+        try:
+            marker = json.loads(self._marker(spec).read_text())
+        except (OSError, ValueError):
+            return False
+        group = self._arrays()
+        stored = marker.get("sha256", {})
+        if set(stored) != set(_variables(self.config)) or marker.get("index") != list(spec.index):
+            return False
+        return all(digest(np.asarray(group[n][spec.index])) == stored[n] for n in stored)
+
+    def verified_done(self, specs) -> set:
+        """Keys of the maps that are written whole and verified."""
+        return {s.key() for s in specs if self._marker(s).exists() and self.is_verified(s)}
+
+    def require_complete(self) -> None:
+        """ValueError unless every map of the grid has its marker (a reader's check before any work)."""
+        n, total = self.n_markers(), self.config.n_maps()
+        if n < total:
+            raise ValueError(
+                f"store {str(self.path)!r} holds {n} of {total} maps: rerun `rps-rs sweep` with its config to finish it"
+            )
+
+    def n_markers(self) -> int:
+        """Number of marker files (not verified; for progress and messages)."""
+        return sum(1 for p in (self.path / MARKERS).glob("*.json"))
