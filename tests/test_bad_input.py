@@ -435,6 +435,24 @@ def _track(p, *extra):
     return ["track", *[x for kv in base.items() for x in kv], "--out", str(p / "o")]
 
 
+SWEEP_OK = "t_hours = [19.0]\nradius_km = [15000.0]\nsatellites = [2, 5, 20, 23]\nnside = 4\n"
+
+
+def _sweep(p, text=SWEEP_OK, *extra):
+    """``rps-rs sweep`` of the config ``text`` (written into p), ``extra`` flags added."""
+    cfg = p / "sweep.toml"
+    cfg.write_text(text)
+    return ["sweep", str(cfg), "--out", str(p / "s.zarr"), "--workers", "0", *extra]
+
+
+def _free_port():
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
 # (id, argv(tmp_path), stderr regex)
 CLI_ROWS = [
     (
@@ -647,6 +665,106 @@ CLI_ROWS = [
         "locate-three-satellites",
         lambda p: ["locate", "--satellites", "2,5,20", "--in", str(p / "none.csv")],
         r"--satellites: location needs exactly 4 satellites, got 3",
+    ),
+    (
+        "map-epoch-not-a-date",
+        lambda p: [*MAP, "--satellites", "2,5,20,23", "--epoch", "soon", "--out", str(p / "o")],
+        r"epoch 'soon' is not an ISO-8601 UTC date-time",
+    ),
+    (
+        "sweep-unknown-key",
+        lambda p: _sweep(p, SWEEP_OK + "radius = [1.0]\n"),
+        r"key 'radius': unknown; allowed keys: epochs, t_hours, radius_km, surfaces, cases",
+    ),
+    (
+        "sweep-unknown-case",
+        lambda p: _sweep(p, SWEEP_OK + 'cases = ["all", "moon2"]\n'),
+        r"key 'cases\[1\]': unknown value 'moon2'; allowed: nominal, earth, moon, sun, moon\+sun, j2, all",
+    ),
+    (
+        "sweep-empty-grid",
+        lambda p: _sweep(p, SWEEP_OK.replace("radius_km = [15000.0]", "radius_km = []")),
+        r"key 'radius_km': empty list \(an empty grid\)",
+    ),
+    (
+        "sweep-duplicate-value",
+        lambda p: _sweep(p, SWEEP_OK.replace("[19.0]", "[19.0, 19.0]")),
+        r"key 't_hours': 19\.0 appears twice \(the values of an axis are distinct\)",
+    ),
+    (
+        "sweep-bad-t-table",
+        lambda p: _sweep(p, SWEEP_OK.replace("[19.0]", "{ start = 3.0, stop = 1.0, step = 1.0 }")),
+        r"key 't_hours': start 3, stop 1, step 1 \(need finite, step > 0, stop >= start\)",
+    ),
+    (
+        "sweep-radius-and-surfaces",
+        lambda p: _sweep(p, SWEEP_OK + "surfaces = { height_m = [0.0] }\n"),
+        r"keys 'radius_km' and 'surfaces': give exactly one",
+    ),
+    (
+        "sweep-unknown-rule",
+        lambda p: _sweep(p, SWEEP_OK + 'select = ["best"]\n'),
+        r"key 'select\[0\]': unknown value 'best'; allowed: fixed, max-j, min-dd, min-gdop, all-in-view",
+    ),
+    (
+        "sweep-rule-without-constellations",
+        lambda p: _sweep(p, SWEEP_OK.replace("satellites = [2, 5, 20, 23]\n", "") + 'select = ["max-j"]\n'),
+        r"key 'constellations': missing; select \['max-j'\] chooses among constellations",
+    ),
+    (
+        "sweep-time-outside-span",
+        lambda p: _sweep(p, SWEEP_OK.replace("[19.0]", "[2000.0]")),
+        r"map epoch=2018-12-13T17:00:00 t_hours=2000 .*: t_hours = 2000 outside the integrated span",
+    ),
+    (
+        "sweep-not-toml",
+        lambda p: _sweep(p, "t_hours = [1.0\n"),
+        r"config '.*sweep\.toml' is not valid TOML",
+    ),
+    (
+        "sweep-missing-config",
+        lambda p: ["sweep", str(p / "none.toml"), "--out", str(p / "s.zarr")],
+        r"config '.*none\.toml' not found: pass an existing TOML file",
+    ),
+    (
+        "sweep-out-is-a-file",
+        lambda p: [*_sweep(p)[:3], str(_write(p / "f.zarr", "x")), "--workers", "0"],
+        r"store path '.*f\.zarr' is a file, not a directory",
+    ),
+    (
+        "sweep-out-under-a-file",
+        lambda p: [*_sweep(p)[:3], str(_write(p / "f", "x") / "s.zarr"), "--workers", "0"],
+        r"cannot create store '.*f/s\.zarr': '.*f' is a file, not a directory",
+    ),
+    (
+        "sweep-out-not-a-store",
+        lambda p: [*_sweep(p)[:3], str(_write(p / "d", "") and p), "--workers", "0"],
+        r"exists and is not a sweep store: choose another --out \(nothing removed\)",
+    ),
+    (
+        "sweep-bad-scheduler-address",
+        lambda p: [*_sweep(p)[:4], "--scheduler", "localhost:8786"],
+        r"--scheduler 'localhost:8786': expected an address tcp://HOST:PORT",
+    ),
+    (
+        "sweep-unreachable-scheduler",
+        lambda p: [*_sweep(p)[:4], "--scheduler", f"tcp://127.0.0.1:{_free_port()}", "--connect-timeout-s", "1"],
+        r"cannot reach the Dask scheduler tcp://127\.0\.0\.1:\d+ within 1 s .*nothing was written",
+    ),
+    (
+        "animate-not-a-store",
+        lambda p: ["animate", str(p), "--out", str(p / "a.gif")],
+        r"'.*' is not a sweep store \(made by rps-rs sweep\)",
+    ),
+    (
+        "animate-bad-suffix",
+        lambda p: ["animate", str(p), "--out", str(p / "a.avi")],
+        r"--out '.*a\.avi': valid file names end in \.gif or \.mp4",
+    ),
+    (
+        "sweep-summary-not-a-store",
+        lambda p: ["sweep-summary", str(p), "--out", str(p / "o")],
+        r"'.*' is not a sweep store \(made by rps-rs sweep\)",
     ),
 ]
 

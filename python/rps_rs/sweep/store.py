@@ -270,7 +270,10 @@ class SweepStore:
         stored = marker.get("sha256", {})
         if set(stored) != set(_variables(self.config)) or marker.get("index") != list(spec.index):
             return False
-        return all(digest(np.asarray(group[n][spec.index])) == stored[n] for n in stored)
+        try:
+            return all(digest(np.asarray(group[n][spec.index])) == stored[n] for n in stored)
+        except Exception:  # a damaged chunk may not even decode (zarr and its codecs raise many kinds)
+            return False
 
     def verified_done(self, specs) -> set:
         """Keys of the maps that are written whole and verified."""

@@ -1,0 +1,300 @@
+"""``rps-rs sweep``: the store against ``rps-rs map`` run map by map, and against a serial run.
+
+Oracles:
+* ``rps-rs map`` itself: every map of the store equals the ``delta_d_m.npy`` (and the other
+  arrays) of the ``rps-rs map`` command that computes it alone, bit for bit;
+* the serial run (``--workers 0``, no Dask): a sweep on a LocalCluster, on a scheduler with
+  two ``dask worker`` processes, with a worker killed mid-sweep, or interrupted and resumed,
+  leaves a store whose every file has the serial store's bytes;
+* counting: world lines are integrated once per (epoch, case), not once per map.
+
+Nside 4 and a handful of maps keep it fast; the LocalCluster and the external cluster are
+started once each.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("distributed")
+pytest.importorskip("xarray")
+pytest.importorskip("zarr")
+
+from rps_rs.cli.app import main as rps_main
+from rps_rs.sweep import worker
+from rps_rs.sweep.config import parse_config
+from rps_rs.sweep.grid import expand
+from rps_rs.sweep.runner import run_sweep
+from rps_rs.sweep.store import MARKERS, open_dataset
+
+GRID = {
+    "epochs": ["2018-12-13T17:00:00", "2024-03-20T00:00:00"],
+    "t_hours": {"start": 1.0, "stop": 3.0, "step": 1.0},
+    "radius_km": [15000.0, 26000.0],
+    "cases": ["all"],
+    "satellites": [2, 5, 20, 23],
+    "nside": 4,
+}
+VARIABLES = ("delta_d_m", "delta_t_m", "jacobian", "tetra_volume", "status")
+
+
+def toml(grid: dict) -> str:
+    lines = []
+    for k, v in grid.items():
+        if isinstance(v, dict):
+            lines.append(f"{k} = {{ " + ", ".join(f"{a} = {json.dumps(b)}" for a, b in v.items()) + " }")
+        else:
+            lines.append(f"{k} = {json.dumps(v)}")
+    return "\n".join(lines) + "\n"
+
+
+def tree(path: Path) -> dict:
+    """Every file of a store (path relative to it) -> its bytes."""
+    return {str(p.relative_to(path)): p.read_bytes() for p in sorted(path.rglob("*")) if p.is_file()}
+
+
+def assert_same_store(a: Path, b: Path) -> None:
+    ta, tb = tree(a), tree(b)
+    assert sorted(ta) == sorted(tb)
+    differ = [k for k in ta if ta[k] != tb[k]]
+    assert not differ, differ
+
+
+@pytest.fixture(scope="module")
+def config():
+    return parse_config(GRID)
+
+
+@pytest.fixture(scope="module")
+def serial_store(tmp_path_factory, config):
+    out = tmp_path_factory.mktemp("serial") / "serial.zarr"
+    worker.INTEGRATIONS.clear()
+    worker._LINES.clear()
+    run_sweep(config, out, workers=0)
+    return out
+
+
+def test_world_lines_integrated_once_per_epoch_and_case_counted(serial_store, config):
+    # the serial fixture ran 12 maps in this process: 2 epochs x 1 case -> 2 integrations, each once
+    assert len(worker.INTEGRATIONS) == len(config.epochs) * len(config.cases)
+    assert set(worker.INTEGRATIONS.values()) == {1}
+
+
+def test_localcluster_of_two_processes_equals_rps_rs_map_bit_for_bit(tmp_path, serial_store, config):
+    out = tmp_path / "local.zarr"
+    run = run_sweep(config, out, workers=2)
+    assert (run.n_maps, run.n_computed, run.n_skipped) == (12, 12, 0)
+    assert_same_store(out, serial_store)
+    ds, _, _ = open_dataset(out)
+    for spec in expand(config):
+        d = tmp_path / f"map-{spec.key()}"
+        assert rps_main(spec.map_argv(config, d)) == 0
+        one = ds.sel(dict(spec.coords))
+        for name in VARIABLES:
+            ref = np.load(d / f"{name}.npy")
+            got = one[name].values
+            assert got.dtype == ref.dtype and got.shape == ref.shape
+            assert got.tobytes() == ref.tobytes(), (spec.label(), name)
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _dask_cli() -> str:
+    exe = Path(sys.executable).parent / "dask"
+    if not exe.exists():
+        pytest.skip("the `dask` command of the distributed package is not installed next to this Python")
+    return str(exe)
+
+
+@pytest.fixture
+def external_cluster(tmp_path):
+    """``dask scheduler`` and two ``dask worker`` processes (no nanny: a killed worker stays dead) on localhost."""
+    from distributed import Client
+
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    env = {**os.environ, "RAYON_NUM_THREADS": "1"}
+    log = open(tmp_path / "cluster.log", "w")
+    procs = [
+        subprocess.Popen(
+            [_dask_cli(), "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+            stdout=log,
+            stderr=subprocess.STDOUT,
+            env=env,
+        )
+    ]
+    try:
+        for _ in range(2):
+            procs.append(
+                subprocess.Popen(
+                    [_dask_cli(), "worker", address, "--nthreads", "1", "--no-nanny", "--no-dashboard"],
+                    stdout=log,
+                    stderr=subprocess.STDOUT,
+                    env=env,
+                )
+            )
+        with Client(address, timeout="60s") as c:
+            c.wait_for_workers(2, timeout=120)
+        yield address, procs[1:]
+    finally:
+        for p in reversed(procs):
+            if p.poll() is None:
+                p.terminate()
+        for p in procs:
+            try:
+                p.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                p.kill()
+        log.close()
+
+
+def test_scheduler_and_two_worker_processes_with_one_killed_mid_sweep_equal_the_serial_store(
+    tmp_path, serial_store, config, external_cluster
+):
+    address, workers = external_cluster
+    out = tmp_path / "external.zarr"
+    seen = {}
+
+    def kill_after_first_map():
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:
+            done = list((out / MARKERS).glob("*.json")) if (out / MARKERS).is_dir() else []
+            if done:
+                seen["markers_at_kill"] = len(done)
+                workers[0].send_signal(signal.SIGKILL)
+                return
+            time.sleep(0.005)
+
+    killer = threading.Thread(target=kill_after_first_map)
+    killer.start()
+    run = run_sweep(config, out, scheduler=address)
+    killer.join()
+    assert workers[0].wait(timeout=30) == -signal.SIGKILL
+    assert seen["markers_at_kill"] < config.n_maps(), "the worker was killed only after the sweep had finished"
+    assert run.n_computed == config.n_maps()
+    assert_same_store(out, serial_store)
+
+
+def _markers(out: Path) -> int:
+    return len(list((out / MARKERS).glob("*.json"))) if (out / MARKERS).is_dir() else 0
+
+
+def test_interrupted_sweep_leaves_a_store_that_a_rerun_completes_to_the_serial_store(tmp_path, serial_store, config):
+    cfg = tmp_path / "sweep.toml"
+    cfg.write_text(toml(GRID))
+    out = tmp_path / "resumed.zarr"
+    argv = [sys.executable, "-m", "rps_rs", "sweep", str(cfg), "--out", str(out), "--workers", "0", "--no-progress"]
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while _markers(out) < 2 and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.005)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    kept = _markers(out)
+    assert proc.returncode == 130, err
+    assert "rerun the same command" in err
+    assert 2 <= kept < config.n_maps()
+    # a marked chunk whose bytes were damaged no longer counts: it is computed again
+    spec = expand(config)[0]
+    chunk = out / "delta_d_m" / "c" / "/".join(str(i) for i in (*spec.index, 0))
+    chunk.write_bytes(b"\0" * 16)
+    run = run_sweep(config, out, workers=0)
+    assert run.n_skipped == kept - 1 and run.n_computed == config.n_maps() - kept + 1
+    assert_same_store(out, serial_store)
+
+
+def test_store_from_another_config_is_refused_unless_overwrite(tmp_path, serial_store):
+    other = parse_config({**GRID, "radius_km": [15000.0]})
+    out = tmp_path / "store.zarr"
+    import shutil
+
+    shutil.copytree(serial_store, out)
+    before = tree(out)
+    with pytest.raises(ValueError, match="was made from another config .* pass --overwrite"):
+        run_sweep(other, out, workers=0)
+    assert tree(out) == before
+    run = run_sweep(other, out, workers=0, overwrite=True)
+    assert run.n_computed == 6
+    ds, cfg, _ = open_dataset(out)
+    assert cfg == other and ds.sizes["radius_km"] == 1
+
+
+def test_unreachable_scheduler_fails_within_the_timeout_and_writes_nothing(tmp_path):
+    out = tmp_path / "never.zarr"
+    cfg = tmp_path / "sweep.toml"
+    cfg.write_text(toml(GRID))
+    t0 = time.monotonic()
+    argv = ["sweep", str(cfg), "--out", str(out), "--scheduler", f"tcp://127.0.0.1:{_free_port()}"]
+    r = subprocess.run(
+        [sys.executable, "-m", "rps_rs", *argv, "--connect-timeout-s", "2"], capture_output=True, text=True
+    )
+    assert r.returncode == 2, r.stderr
+    assert "cannot reach the Dask scheduler" in r.stderr and "nothing was written" in r.stderr
+    assert time.monotonic() - t0 < 60
+    assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == ["sweep.toml"]
+
+
+def test_animate_and_sweep_summary_read_the_store(tmp_path, serial_store):
+    from PIL import Image
+
+    from rps_rs.sweep.animate import animate
+    from rps_rs.sweep.summary import PERCENTILES, sweep_summary
+
+    gif = animate(
+        serial_store, "delta_d_m", "t", tmp_path / "d.gif", select=["epoch=2024-03-20T00:00:00", "radius_km=15000"]
+    )
+    with Image.open(gif) as im:
+        assert im.n_frames == 3
+    files = sweep_summary(serial_store, tmp_path / "summary")
+    names = sorted(p.name for p in files)
+    assert names == sorted(
+        ["maps.csv", *[f"{a}.{e}" for a in ("epoch", "t_hours", "radius_km") for e in ("csv", "png")]]
+    )
+    rows = (tmp_path / "summary" / "maps.csv").read_text().splitlines()
+    assert len(rows) == 13
+    # oracle: numpy's percentile of the one map read straight from the store
+    ds, config, _ = open_dataset(serial_store)
+    first = ds.delta_d_m.isel(epoch=0, t_hours=0, radius_km=0, case=0).values / 1000.0
+    cols = rows[1].split(",")
+    assert [float(x) for x in cols[4 : 4 + len(PERCENTILES)]] == list(np.percentile(first, PERCENTILES))
+
+
+def test_surface_sweep_with_selection_rules_equals_rps_rs_map_bit_for_bit(tmp_path):
+    grid = {
+        "epochs": ["2024-03-20T00:00:00"],
+        "t_hours": [0.5],
+        "surfaces": {"height_m": [0.0, 1000.0]},
+        "cases": ["nominal"],
+        "constellations": ["galileo-fs,gps-sps"],
+        "select": ["max-j", "min-gdop"],
+        "mask_deg": 5.0,
+        "nside": 2,
+    }
+    config = parse_config(grid)
+    out = tmp_path / "surface.zarr"
+    run_sweep(config, out, workers=0)
+    ds, _, _ = open_dataset(out)
+    assert list(ds.delta_d_m.dims) == ["epoch", "t_hours", "height_m", "case", "constellation", "select", "pixel"]
+    assert list(ds.chosen.dims)[-2:] == ["pixel", "slot"]
+    for spec in expand(config):
+        d = tmp_path / f"map-{spec.key()}"
+        assert rps_main(spec.map_argv(config, d)) == 0
+        one = ds.sel(dict(spec.coords))
+        for name in (*VARIABLES, "n_visible", "chosen"):
+            ref, got = np.load(d / f"{name}.npy"), one[name].values
+            assert got.dtype == ref.dtype and got.tobytes() == ref.tobytes(), (spec.label(), name)
