@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING, Any
 
 from . import dd
 from ._core import WorldLines, __version__
-from .errors import EphemerisError, OutputError, RpsError
+from .errors import ClusterError, EphemerisError, OutputError, RpsError
 from .maps.users import HealpixUsers, healpix_users
 from .positioning.all_in_view import AllInViewFix, DilutionOfPrecision, dilution_of_precision, locate_all_in_view
 from .positioning.emission import EmissionCoordinates, EmissionGeometry, emission_coordinates, emission_geometry
@@ -62,6 +62,8 @@ if TYPE_CHECKING:
     from .maps.in_view import in_view_map
     from .maps.pipeline import MapRun, StatusCodes, uerror_map
     from .maps.solvers import MAP_STATUS_CODES, RealSolvers
+    from .sweep.config import SweepConfig, load_config
+    from .sweep.runner import SweepRun, run_sweep
 
 __all__ = [
     "__version__",
@@ -129,12 +131,18 @@ __all__ = [
     "healpix_users",
     "HealpixUsers",
     "in_view_map",
+    # sweeps of maps on Dask into a Zarr store (the `sweep` extra)
+    "load_config",
+    "SweepConfig",
+    "run_sweep",
+    "SweepRun",
     # double-double arithmetic
     "dd",
     # errors
     "RpsError",
     "EphemerisError",
     "OutputError",
+    "ClusterError",
 ]
 
 #: Names imported on first use (their modules load matplotlib): name -> module.
@@ -145,6 +153,10 @@ _LAZY = {
     "StatusCodes": "maps.pipeline",
     "RealSolvers": "maps.solvers",
     "MAP_STATUS_CODES": "maps.solvers",
+    "load_config": "sweep.config",
+    "SweepConfig": "sweep.config",
+    "run_sweep": "sweep.runner",
+    "SweepRun": "sweep.runner",
 }
 
 

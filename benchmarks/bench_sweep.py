@@ -1,0 +1,183 @@
+"""Sweep benchmark (not a test): 48 maps at Nside 32 on 2 Dask workers against the same maps serially.
+
+Grid: 2 epochs x 6 user times (1..6 h) x 2 radii (15 000, 26 000 km) x 2 cases
+(all, moon+sun), satellites 2, 5, 20, 23, Nside 32 (12 288 users per map).
+
+* ours: ``run_sweep`` on a LocalCluster of 2 worker processes (1 thread each,
+  RAYON_NUM_THREADS = 1), started beforehand (its start-up is printed apart);
+* peer: ``run_sweep(workers=0)``: the same maps computed and written one after
+  the other in this process (the Rust kernels use every core here);
+* second peer: the same maps as 48 ``rps-rs map`` commands run one after the
+  other in this process (``rps_rs.cli.app.main``; each also writes its FITS
+  file, PNG image and summary, as a user without ``sweep`` would);
+
+each into a fresh store, alternated, best of ``--repeats``. The overhead per
+map is the share of the workers' time not spent computing maps (scheduling,
+transfer, waiting for the writer): (2 T_ours - C) / C, with C the compute time
+the scheduler's task stream recorded. Targets of the issue: ours <= 0.6x the
+peer; overhead <= 10 % for maps of >= 12 288 users.
+
+    python benchmarks/bench_sweep.py [--repeats 2] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import platform
+import shutil
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+from rps_rs.cli.app import main as rps_main
+from rps_rs.sweep.config import parse_config
+from rps_rs.sweep.grid import expand
+from rps_rs.sweep.runner import run_sweep
+
+WORKERS = 2
+
+
+def grid(quick: bool) -> dict:
+    return {
+        "epochs": ["2018-12-13T17:00:00", "2024-03-20T00:00:00"],
+        "t_hours": {"start": 1.0, "stop": 3.0 if quick else 6.0, "step": 1.0},
+        "radius_km": [15000.0, 26000.0],
+        "cases": ["all"] if quick else ["all", "moon+sun"],
+        "satellites": [2, 5, 20, 23],
+        "nside": 16 if quick else 32,
+    }
+
+
+def _cpu() -> str:
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor()
+
+
+def _compute_s(client, since: float) -> float:
+    """Seconds the workers spent in map tasks since ``since`` (the scheduler's task stream)."""
+    total = 0.0
+    for task in client.get_task_stream(start=since):
+        if str(task.get("key", "")).find("rps-map-") < 0:
+            continue
+        for ss in task.get("startstops", ()):
+            if ss["action"] == "compute":
+                total += ss["stop"] - ss["start"]
+    return total
+
+
+def measure(quick: bool = False, repeats: int = 2) -> dict:
+    """Best wall times of ours and the peer, the overhead share and the cluster's start-up, s."""
+    from distributed import Client, LocalCluster
+
+    config = parse_config(grid(quick))
+    t0 = time.perf_counter()
+    cluster = LocalCluster(
+        n_workers=WORKERS,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        silence_logs=logging.CRITICAL,
+        env={"RAYON_NUM_THREADS": "1"},
+    )
+    startup_s = time.perf_counter() - t0
+    client = Client(cluster)
+    client.get_task_stream(start=0)  # starts the task-stream recording
+    best = {"ours": float("inf"), "peer": float("inf"), "maps": float("inf")}
+    overhead = float("inf")
+    work = Path(tempfile.mkdtemp(prefix="bench-sweep-"))
+    try:
+        run_sweep(config, work / "warm.zarr", scheduler=cluster.scheduler_address)  # imports, caches: not timed
+        run_sweep(config, work / "warm-serial.zarr", workers=0)
+        for r in range(repeats):
+            since = time.time()
+            t = time.perf_counter()
+            run_sweep(config, work / f"ours-{r}.zarr", scheduler=cluster.scheduler_address)
+            ours = time.perf_counter() - t
+            time.sleep(1.0)  # the task stream's records arrive after the results
+            compute = _compute_s(client, since)
+            if ours < best["ours"]:
+                best["ours"] = ours
+                overhead = (WORKERS * ours - compute) / compute
+            t = time.perf_counter()
+            run_sweep(config, work / f"peer-{r}.zarr", workers=0)
+            best["peer"] = min(best["peer"], time.perf_counter() - t)
+            t = time.perf_counter()
+            for spec in expand(config):
+                rps_main(spec.map_argv(config, work / f"maps-{r}" / spec.key()))
+            best["maps"] = min(best["maps"], time.perf_counter() - t)
+    finally:
+        client.close()
+        cluster.close()
+        shutil.rmtree(work, ignore_errors=True)
+    return {
+        "n_maps": config.n_maps(),
+        "nside": config.nside,
+        "ours_s": best["ours"],
+        "peer_s": best["peer"],
+        "maps_s": best["maps"],
+        "overhead": overhead,
+        "startup_s": startup_s,
+    }
+
+
+def pairings(quick: bool = False) -> list:
+    """Rows for ``python -m benchmarks`` (cost ratios ours/peer)."""
+    m = measure(quick=quick, repeats=1 if quick else 2)
+    ratio = m["ours_s"] / m["peer_s"]
+    users = 12 * m["nside"] ** 2
+    return [
+        {
+            "quantity": f"sweep of {m['n_maps']} maps Nside {m['nside']}, 2 workers vs serial (cost ratio ours/peer)",
+            "ours": f"{m['ours_s']:.2f} s",
+            "peer": f"{m['peer_s']:.2f} s",
+            "ratio": ratio,
+            "target": "≤ 0.6×",
+            "met": ratio <= 0.6,
+        },
+        {
+            "quantity": f"sweep of {m['n_maps']} maps, 2 workers vs as many `rps-rs map` runs in one process "
+            "(cost ratio ours/peer)",
+            "ours": f"{m['ours_s']:.2f} s",
+            "peer": f"{m['maps_s']:.2f} s",
+            "ratio": m["ours_s"] / m["maps_s"],
+            "target": "≤ 0.6×",
+            "met": m["ours_s"] / m["maps_s"] <= 0.6,
+        },
+        {
+            "quantity": f"sweep overhead per map ({users} users): worker time not computing / computing",
+            "ours": f"{100 * m['overhead']:.1f} %",
+            "peer": "0 % (ideal)",
+            "ratio": m["overhead"],
+            "target": "≤ 10 %",
+            "met": m["overhead"] <= 0.10,
+        },
+    ]
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--repeats", type=int, default=2)
+    p.add_argument("--quick", action="store_true", help="12 maps at Nside 16")
+    args = p.parse_args()
+    m = measure(quick=args.quick, repeats=args.repeats)
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    print(f"commit {commit}; CPU {_cpu()}; {m['n_maps']} maps Nside {m['nside']}; best of {args.repeats}")
+    print(f"LocalCluster start-up ({WORKERS} workers): {m['startup_s']:.2f} s (not in the times below)")
+    print(f"ours (2 workers): {m['ours_s']:.2f} s; peer (serial, one process): {m['peer_s']:.2f} s")
+    print(f"ratio ours/peer: {m['ours_s'] / m['peer_s']:.3f} (target <= 0.6)")
+    print(f"{m['n_maps']} x rps-rs map in one process: {m['maps_s']:.2f} s; ratio {m['ours_s'] / m['maps_s']:.3f}")
+    print(f"overhead per map: {100 * m['overhead']:.1f} % of compute (target <= 10 %)")
+    print(f"per map: ours {m['ours_s'] / m['n_maps']:.3f} s, peer {m['peer_s'] / m['n_maps']:.3f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
