@@ -62,10 +62,11 @@ def _cpu() -> str:
 
 
 def _compute_s(client, since: float) -> float:
-    """Seconds the workers spent in map tasks since ``since`` (the scheduler's task stream)."""
+    """Seconds the workers spent in map and world-line tasks since ``since`` (the scheduler's task stream)."""
     total = 0.0
     for task in client.get_task_stream(start=since):
-        if str(task.get("key", "")).find("rps-map-") < 0:
+        key = str(task.get("key", ""))
+        if "-map-" not in key and "-lines-" not in key:  # maps and their world-line integrations
             continue
         for ss in task.get("startstops", ()):
             if ss["action"] == "compute":

@@ -390,6 +390,40 @@ API_ROWS = [
         OutputError,
         r"cannot create output directory .*a_file/sub: Not a directory",
     ),
+    # world lines read back from a pickled state
+    (
+        "worldlines-state-not-words",
+        lambda p: _core.WorldLines._from_state(["a"], b"\0" * 12),
+        ValueError,
+        r"world-line state of 12 bytes: not whole float64 words",
+    ),
+    (
+        "worldlines-state-wrong-magic",
+        lambda p: _core.WorldLines._from_state(["a"], b"\0" * 24),
+        ValueError,
+        r"not a world-line state \(wrong first word\)",
+    ),
+    (
+        "worldlines-state-truncated",
+        lambda p: _core.WorldLines._from_state(["galileo-1"], lines((1, 2, 3, 4)).__reduce__()[1][1][:-16]),
+        ValueError,
+        r"world-line state ends early",
+    ),
+    (
+        "worldlines-state-label-count",
+        lambda p: _core.WorldLines._from_state(["x"], lines().__reduce__()[1][1]),
+        ValueError,
+        r"world-line state holds 4 lines but 1 labels",
+    ),
+    # sweeps (the API; the CLI rows are below)
+    (
+        "sweep-config-not-a-table-key",
+        lambda p: __import__("rps_rs.sweep.config", fromlist=["parse_config"]).parse_config(
+            {"t_hours": [1.0], "radius_km": 15000.0, "satellites": [2, 5, 20, 23]}
+        ),
+        ValueError,
+        r"key 'radius_km': 15000\.0 is not a list; allowed: a non-empty list of distinct sphere radii",
+    ),
 ]
 
 

@@ -95,6 +95,7 @@ def test_localcluster_of_two_processes_equals_rps_rs_map_bit_for_bit(tmp_path, s
     out = tmp_path / "local.zarr"
     run = run_sweep(config, out, workers=2)
     assert (run.n_maps, run.n_computed, run.n_skipped) == (12, 12, 0)
+    assert run.n_worldline_sets == len(config.epochs) * len(config.cases)  # one integration task per key
     assert_same_store(out, serial_store)
     ds, _, _ = open_dataset(out)
     for spec in expand(config):
@@ -106,6 +107,12 @@ def test_localcluster_of_two_processes_equals_rps_rs_map_bit_for_bit(tmp_path, s
             got = one[name].values
             assert got.dtype == ref.dtype and got.shape == ref.shape
             assert got.tobytes() == ref.tobytes(), (spec.label(), name)
+
+
+def _markers(out: Path) -> int:
+    """Marker files (the atomic writer's hidden temporaries not counted)."""
+    d = out / MARKERS
+    return sum(1 for p in d.glob("*.json") if not p.name.startswith(".")) if d.is_dir() else 0
 
 
 def _free_port() -> int:
@@ -173,9 +180,8 @@ def test_scheduler_and_two_worker_processes_with_one_killed_mid_sweep_equal_the_
     def kill_after_first_map():
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline:
-            done = list((out / MARKERS).glob("*.json")) if (out / MARKERS).is_dir() else []
-            if done:
-                seen["markers_at_kill"] = len(done)
+            if _markers(out):
+                seen["markers_at_kill"] = _markers(out)
                 workers[0].send_signal(signal.SIGKILL)
                 return
             time.sleep(0.005)
@@ -188,10 +194,6 @@ def test_scheduler_and_two_worker_processes_with_one_killed_mid_sweep_equal_the_
     assert seen["markers_at_kill"] < config.n_maps(), "the worker was killed only after the sweep had finished"
     assert run.n_computed == config.n_maps()
     assert_same_store(out, serial_store)
-
-
-def _markers(out: Path) -> int:
-    return len(list((out / MARKERS).glob("*.json"))) if (out / MARKERS).is_dir() else 0
 
 
 def test_interrupted_sweep_leaves_a_store_that_a_rerun_completes_to_the_serial_store(tmp_path, serial_store, config):

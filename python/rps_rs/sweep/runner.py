@@ -3,8 +3,11 @@
 :func:`run_sweep` validates every map, checks the output path, connects to a
 scheduler (or starts a :class:`distributed.LocalCluster` of worker processes),
 then creates or reopens the store and submits the maps that are not yet done
-and verified. Workers compute (:func:`rps_rs.sweep.worker.compute_map`); this
-process alone writes the store, one map at a time, marker last. Dask retries a
+and verified. The world lines of each key are one task
+(:func:`rps_rs.sweep.worker.worldlines_of`), integrated once and shipped to
+the workers whose maps need them; workers compute the maps
+(:func:`rps_rs.sweep.worker.compute_map`); this process alone writes the
+store, one map at a time, marker last. Dask retries a
 map whose worker died (``retries``); a map counts only once its marker
 verifies, so Ctrl-C or a killed process leaves a store that a rerun completes.
 """
@@ -24,7 +27,7 @@ from ..io import outputs
 from .config import SweepConfig
 from .grid import expand
 from .store import prepare_store
-from .worker import compute_map, plan_map
+from .worker import compute_map, plan_map, worldlines_of
 
 __all__ = ["SweepRun", "run_sweep", "check_target", "validate_scheduler", "CONNECT_TIMEOUT_S", "RETRIES"]
 
@@ -49,6 +52,8 @@ class SweepRun:
         Maps computed and written by this run.
     n_skipped : int
         Maps found complete and verified, not recomputed.
+    n_worldline_sets : int
+        World-line sets integrated for this run's maps (one per key; 0 when every map was done).
     dashboard : str or None
         The Dask dashboard's address, when there was one.
     wall_s : float
@@ -59,6 +64,7 @@ class SweepRun:
     n_maps: int
     n_computed: int
     n_skipped: int
+    n_worldline_sets: int
     dashboard: Optional[str]
     wall_s: float
 
@@ -196,8 +202,7 @@ def run_sweep(
     if isinstance(n_workers, bool) or not isinstance(n_workers, int) or not 0 <= n_workers <= 1024:
         raise ValueError(f"--workers {workers!r}: expected an integer 0..1024 (0: no Dask, this process)")
     specs = expand(config)
-    for spec in specs:
-        plan_map(config, spec)  # every map validated before any work
+    plans = {spec.key(): plan_map(config, spec) for spec in specs}  # every map validated before any work
     check_target(out)
     client, cluster = (
         (None, None) if n_workers == 0 and scheduler is None else _connect(scheduler, n_workers, connect_timeout_s)
@@ -211,40 +216,59 @@ def run_sweep(
         pending = [s for s in specs if s.key() not in done]
         if on_progress is not None:
             on_progress(0, len(pending))
+        n_sets = len({plans[s.key()].worldlines_key() for s in pending})
         if client is None:
             for i, spec in enumerate(pending, 1):
                 store.write_map(spec, compute_map(config, spec))
                 if on_progress is not None:
                     on_progress(i, len(pending))
         else:
-            _distributed(client, config, store, pending, on_progress)
+            _distributed(client, config, store, [(s, plans[s.key()]) for s in pending], on_progress)
     finally:
         if client is not None:
             client.close()
         if cluster is not None:
             cluster.close()
     n_skipped = len(specs) - len(pending)
-    return SweepRun(store.path, len(specs), len(pending), n_skipped, dashboard, time.perf_counter() - t0)
+    return SweepRun(store.path, len(specs), len(pending), n_skipped, n_sets, dashboard, time.perf_counter() - t0)
 
 
 def _distributed(client, config: SweepConfig, store, pending, on_progress) -> None:
     from distributed import as_completed
 
     shared = client.scatter(config, broadcast=True)  # one copy per worker, not one per map
-    prefix = f"rps-map-{config.fingerprint()[:12]}"
+    prefix = f"rps-{config.fingerprint()[:12]}"
+    lines: dict = {}  # world-line key -> [future, maps still needing it]
     by_key = {}
     futures = []
-    for i, spec in enumerate(pending):
+    for i, (spec, plan) in enumerate(pending):
+        wl_key = plan.worldlines_key()
+        if wl_key not in lines:
+            # one integration per key; Dask ships its result to every worker whose maps need it
+            f = client.submit(worldlines_of, plan, key=f"{prefix}-lines-{len(lines)}", pure=False, retries=RETRIES)
+            lines[wl_key] = [f, 0]
+        lines[wl_key][1] += 1
         f = client.submit(
-            compute_map, shared, spec, key=f"{prefix}-{spec.key()}", pure=False, retries=RETRIES, priority=-i
+            compute_map,
+            shared,
+            spec,
+            lines[wl_key][0],
+            key=f"{prefix}-map-{spec.key()}",
+            pure=False,
+            retries=RETRIES,
+            priority=-i,
         )
-        by_key[f.key] = spec
+        by_key[f.key] = (spec, wl_key)
         futures.append(f)
     try:
         for n, (future, arrays) in enumerate(as_completed(futures, with_results=True), 1):
-            store.write_map(by_key[future.key], arrays)
+            spec, wl_key = by_key[future.key]
+            store.write_map(spec, arrays)
             future.release()
+            lines[wl_key][1] -= 1
+            if lines[wl_key][1] == 0:
+                lines[wl_key][0].release()  # no map needs these world lines any more
             if on_progress is not None:
                 on_progress(n, len(pending))
     finally:
-        client.cancel(futures)
+        client.cancel(futures + [f for f, _ in lines.values()])

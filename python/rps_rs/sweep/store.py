@@ -289,4 +289,4 @@ class SweepStore:
 
     def n_markers(self) -> int:
         """Number of marker files (not verified; for progress and messages)."""
-        return sum(1 for p in (self.path / MARKERS).glob("*.json"))
+        return sum(1 for p in (self.path / MARKERS).glob("*.json") if not p.name.startswith("."))  # no temporaries

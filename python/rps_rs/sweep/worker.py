@@ -8,8 +8,9 @@ per-pixel arrays. Sphere maps with four fixed satellites go through
 :class:`rps_rs.maps.in_view.InViewPlan`. So ``ds.delta_d_m.sel(...)`` of the
 store equals ``delta_d_m.npy`` of the matching ``rps-rs map`` run bit for bit.
 
-World lines are integrated once per process and key, and reused by every
-later map with the same key (see :data:`INTEGRATIONS`):
+World lines are integrated once per key (:func:`worldlines_of`) and handed to
+every map with that key (on Dask as a shared task result, pickled once per
+worker that needs it; serially from a cache, see :data:`INTEGRATIONS`):
 
 * sphere maps: (epoch, case, satellites, span), the span being the preset's two
   periods for every time inside them, so one integration serves a whole day;
@@ -32,7 +33,7 @@ from ..maps.solvers import MAP_STATUS_CODES, RealSolvers
 from .config import SweepConfig
 from .grid import MapSpec
 
-__all__ = ["SpherePlan", "plan_map", "compute_map", "INTEGRATIONS", "VARIABLES", "IN_VIEW_VARIABLES"]
+__all__ = ["SpherePlan", "plan_map", "worldlines_of", "compute_map", "INTEGRATIONS", "VARIABLES", "IN_VIEW_VARIABLES"]
 
 #: Per-pixel variables of every map, with their dtypes.
 VARIABLES = {
@@ -137,6 +138,11 @@ def _plan(config: SweepConfig, spec: MapSpec):
     )
 
 
+def worldlines_of(plan):
+    """The world lines of a map's plan, integrated now (a Dask task; its result is shared by the maps)."""
+    return plan.worldlines()
+
+
 def _worldlines(plan):
     key = plan.worldlines_key()
     lines = _LINES.get(key)
@@ -153,8 +159,11 @@ def _worldlines(plan):
     return lines
 
 
-def compute_map(config: SweepConfig, spec: MapSpec) -> dict:
+def compute_map(config: SweepConfig, spec: MapSpec, lines=None) -> dict:
     """The per-pixel arrays of one map (RING order), as ``rps-rs map`` computes them.
+
+    ``lines``: the map's world lines from :func:`worldlines_of` (None: integrated here, once per
+    process and key).
 
     Returns
     -------
@@ -162,6 +171,6 @@ def compute_map(config: SweepConfig, spec: MapSpec) -> dict:
         :data:`VARIABLES` and, for in-view maps, :data:`IN_VIEW_VARIABLES`, each with the dtype listed.
     """
     plan = plan_map(config, spec)
-    arrays = plan.arrays(_worldlines(plan))
+    arrays = plan.arrays(_worldlines(plan) if lines is None else lines)
     names = {**VARIABLES, **(IN_VIEW_VARIABLES if isinstance(plan, InViewPlan) else {})}
     return {k: np.ascontiguousarray(arrays[k], dtype=dtype) for k, dtype in names.items()}

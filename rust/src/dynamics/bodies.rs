@@ -139,6 +139,32 @@ impl BodiesSolution {
         Ok(BodiesSolution { bodies, gm, sol: Some(sol), table, t_end })
     }
 
+    /// The bodies, their dense output (None for the Earth alone) and t_end:
+    /// what `from_parts` needs to rebuild the same solution.
+    pub(crate) fn parts(&self) -> (&[Body], Option<&Solution>, DD) {
+        (&self.bodies, self.sol.as_ref(), self.t_end)
+    }
+
+    /// The solution `integrate` returned, from its `parts` (GM and the
+    /// positions table are derived again, as `integrate` derives them); None
+    /// unless the Earth comes first, no body repeats and the dense output
+    /// has 6 components per body (or is absent for the Earth alone).
+    pub(crate) fn from_parts(bodies: Vec<Body>, sol: Option<Solution>, t_end: DD) -> Option<BodiesSolution> {
+        let distinct = (1..bodies.len()).all(|i| !bodies[..i].contains(&bodies[i]));
+        if bodies.first() != Some(&Body::Earth) || !distinct || bodies.len() > MAX_BODIES {
+            return None;
+        }
+        let gm: Vec<DD> = bodies.iter().map(|b| b.gm_m()).collect();
+        match sol {
+            None if bodies.len() == 1 => Some(BodiesSolution { bodies, gm, sol: None, table: None, t_end }),
+            Some(s) if bodies.len() > 1 && s.dim() == 6 * bodies.len() && s.has_dense_output() => {
+                let table = Some(PositionTable::build(&s, bodies.len()));
+                Some(BodiesSolution { bodies, gm, sol: Some(s), table, t_end })
+            }
+            _ => None,
+        }
+    }
+
     /// Number of propagated bodies, the Earth included (1..=3).
     pub fn n_bodies(&self) -> usize {
         self.bodies.len()

@@ -6,11 +6,12 @@
 use crate::constants::{deg, R_EARTH_M};
 use crate::dd::DD;
 use crate::worldline::nominal::{CircularOrbit, Constellation, NominalWorldLine};
-use crate::worldline::{EvalError, WorldLine};
+use crate::worldline::{state, EvalError, WorldLine};
 use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use pyo3::types::PyBytes;
 use std::sync::Arc;
 
 /// Status codes of world-line evaluation (also used by the batch kernels).
@@ -26,6 +27,9 @@ pub fn eval_status(e: EvalError) -> i8 {
 }
 
 pub type SharedLine = Arc<dyn WorldLine>;
+
+/// `WorldLines.__reduce__`'s result: the rebuilding function and its arguments (labels, state bytes).
+type Reduced<'py> = (Bound<'py, PyAny>, (Vec<String>, Bound<'py, PyBytes>));
 
 /// `WorldLines.evaluate`'s result: X (N, 4, 2), U (N, 4, 2) and status (N,).
 type Evaluated<'py> = (Bound<'py, PyArray3<f64>>, Bound<'py, PyArray3<f64>>, Bound<'py, PyArray1<i8>>);
@@ -246,6 +250,42 @@ impl WorldLines {
             own.push(self.labels[i as usize].clone());
         }
         Ok(WorldLines { lines, labels: labels.unwrap_or(own) })
+    }
+
+    /// Pickling: the labels and the lines' float64 state (see
+    /// `worldline::state`), read back by `WorldLines._from_state`. A set read
+    /// back evaluates bit for bit like the original, so integrated world lines
+    /// can be shipped to other processes instead of integrated again there.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Reduced<'py>> {
+        let this = slf.get();
+        let words = state::encode(&this.lines).map_err(PyValueError::new_err)?;
+        let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
+        let rebuild = slf.get_type().getattr("_from_state")?;
+        Ok((rebuild, (this.labels.clone(), PyBytes::new(slf.py(), &bytes))))
+    }
+
+    /// The set `__reduce__` wrote out (labels, state bytes); ValueError for bytes it cannot have written.
+    #[staticmethod]
+    fn _from_state(labels: Vec<String>, state: &[u8]) -> PyResult<WorldLines> {
+        if state.len() % 8 != 0 {
+            return Err(PyValueError::new_err(format!(
+                "world-line state of {} bytes: not whole float64 words",
+                state.len()
+            )));
+        }
+        let words: Vec<f64> = state
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]))
+            .collect();
+        let lines = state::decode(&words).map_err(PyValueError::new_err)?;
+        if lines.len() != labels.len() {
+            return Err(PyValueError::new_err(format!(
+                "world-line state holds {} lines but {} labels",
+                lines.len(),
+                labels.len()
+            )));
+        }
+        Ok(WorldLines::from_lines(lines, labels))
     }
 
     fn __len__(&self) -> usize {

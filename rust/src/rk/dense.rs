@@ -42,6 +42,31 @@ impl Solution {
         self.dim
     }
 
+    /// Everything the solution holds: dim, step times, states, dense
+    /// coefficients, whether it has dense output, and its work counters.
+    pub(crate) fn parts(&self) -> (usize, &[DD], &[DD], &[DD], bool, RkStats) {
+        (self.dim, &self.times, &self.states, &self.coeffs, self.dense, self.stats)
+    }
+
+    /// A solution from `parts` again; None unless the lengths agree (at least
+    /// one time, dim states per time, DEGREE * dim coefficients per step when
+    /// dense, none otherwise).
+    pub(crate) fn from_parts(
+        dim: usize,
+        times: Vec<DD>,
+        states: Vec<DD>,
+        coeffs: Vec<DD>,
+        dense: bool,
+        stats: RkStats,
+    ) -> Option<Solution> {
+        let steps = times.len().checked_sub(1)?;
+        let want_coeffs = if dense { steps * DEGREE * dim } else { 0 };
+        if dim == 0 || states.len() != times.len() * dim || coeffs.len() != want_coeffs {
+            return None;
+        }
+        Some(Solution { dim, times, states, coeffs, dense, stats })
+    }
+
     pub fn has_dense_output(&self) -> bool {
         self.dense
     }

@@ -17,9 +17,17 @@ pub mod nominal;
 pub mod perturbed;
 pub mod positions_table;
 pub mod radius;
+pub mod state;
 
 use crate::dd::DD;
 use crate::spacetime::Vec4;
+
+/// What a world line is made of, for `state` (which writes it out and reads
+/// it back): the orbit of an analytic line, or an integrated line.
+pub enum Stored<'a> {
+    Nominal(&'a nominal::CircularOrbit),
+    Perturbed(&'a perturbed::PerturbedWorldLine),
+}
 
 /// Why a world line could not be evaluated.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -34,6 +42,12 @@ pub trait WorldLine: Send + Sync {
     /// Proper-time span [tau_start, tau_end] (metres); unbounded for
     /// analytic world lines.
     fn span(&self) -> (DD, DD);
+
+    /// What the line is made of, if `state` can write it out (None: a line
+    /// of the tests, which cannot be pickled).
+    fn stored(&self) -> Option<Stored<'_>> {
+        None
+    }
 
     /// Event X(tau) and four-velocity U(tau) = dX/dtau.
     fn event(&self, tau: DD) -> Result<(Vec4, Vec4), EvalError>;

@@ -12,7 +12,7 @@ use crate::constants::{deg, gm_m, GM_EARTH_M3_S2};
 use crate::dd::fma_path::{fma_dispatch, mul_dd_g};
 use crate::dd::DD;
 use crate::spacetime::Vec4;
-use crate::worldline::{EvalError, WorldLine};
+use crate::worldline::{EvalError, Stored, WorldLine};
 
 /// One circular orbit, fully specified.
 #[derive(Clone, Copy, Debug)]
@@ -130,6 +130,10 @@ impl NominalWorldLine {
 }
 
 impl WorldLine for NominalWorldLine {
+    fn stored(&self) -> Option<Stored<'_>> {
+        Some(Stored::Nominal(&self.orbit))
+    }
+
     fn span(&self) -> (DD, DD) {
         (DD::from_f64(f64::NEG_INFINITY), DD::from_f64(f64::INFINITY))
     }

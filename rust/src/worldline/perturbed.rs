@@ -17,7 +17,7 @@ use crate::spacetime::Vec4;
 use crate::worldline::guess_table::GuessTable;
 use crate::worldline::nominal::{CircularOrbit, NominalWorldLine};
 use crate::worldline::positions_table::SatPositions;
-use crate::worldline::{check_span, EvalError, WorldLine};
+use crate::worldline::{check_span, EvalError, Stored, WorldLine};
 use std::sync::{Arc, OnceLock};
 use std::time::Instant;
 
@@ -105,8 +105,8 @@ pub struct PerturbedWorldLine {
 }
 
 impl PerturbedWorldLine {
-    /// The world line of an integrated satellite.
-    fn new(sat: Solution, bodies: Arc<BodiesSolution>) -> PerturbedWorldLine {
+    /// The world line of an integrated satellite (its tables are built on first use).
+    pub(crate) fn new(sat: Solution, bodies: Arc<BodiesSolution>) -> PerturbedWorldLine {
         PerturbedWorldLine { sat, bodies, guess: OnceLock::new(), positions: OnceLock::new() }
     }
 
@@ -136,6 +136,11 @@ impl PerturbedWorldLine {
 
     pub fn solution(&self) -> &Solution {
         &self.sat
+    }
+
+    /// The bodies this satellite was integrated against (shared by a set).
+    pub fn bodies(&self) -> &Arc<BodiesSolution> {
+        &self.bodies
     }
 
     /// Raw satellite state (t, x, y, z, u0, u1, u2, u3) at tau (not geocentric
@@ -171,6 +176,10 @@ impl PerturbedWorldLine {
 impl WorldLine for PerturbedWorldLine {
     fn span(&self) -> (DD, DD) {
         self.sat.t_span()
+    }
+
+    fn stored(&self) -> Option<Stored<'_>> {
+        Some(Stored::Perturbed(self))
     }
 
     fn event(&self, tau: DD) -> Result<(Vec4, Vec4), EvalError> {

@@ -6,9 +6,9 @@ from __future__ import annotations
 def register(sub) -> None:
     p = sub.add_parser(
         "sweep-summary",
-        help="percentiles of Delta_d and |J| of a sweep store against its axes (CSV and figures)",
+        help="percentiles of Delta_d and abs(J) of a sweep store against its axes (CSV and figures)",
         description="Reads a complete STORE.zarr made by `rps-rs sweep`. Writes into DIR: maps.csv (one row per "
-        "map: its coordinates, the 5/25/50/75/95th percentiles over its pixels of Delta_d in km and of |J|, and "
+        "map: its coordinates, the 5/25/50/75/95th percentiles over its pixels of Delta_d in km and of abs(J), and "
         "the pixels without a value) and, for every axis with more than one value, <axis>.csv and <axis>.png "
         "(the same percentiles at each value of that axis, the other axes pooled).",
     )

@@ -1,0 +1,240 @@
+//! World lines written out as float64 words and read back, so an integrated
+//! set can be shipped to other processes (Python pickling, Dask workers)
+//! instead of being integrated again there.
+//!
+//! Layout (every count and flag a float64 integer, every DD two words hi, lo):
+//! `MAGIC, n_bodies_sets, n_lines`, then each bodies set (`n_bodies`, body
+//! codes, `t_end`, `has_solution`, [solution]), then each line (`0` and the
+//! circular orbit's radius, theta, psi, a0, prograde; or `1`, the index of its
+//! bodies set, and its solution). A solution is `dim, dense, steps, rejected,
+//! rhs_evals, n_times`, then the times, the states and the coefficients.
+//! Reading rebuilds exactly the values written (the lazily built tables are
+//! derived again from them), so a line read back evaluates bit for bit like
+//! the original. Malformed input is an error, never a panic.
+
+use crate::dd::DD;
+use crate::dynamics::bodies::{BodiesSolution, Body};
+use crate::rk::{RkStats, Solution};
+use crate::worldline::nominal::{CircularOrbit, NominalWorldLine};
+use crate::worldline::perturbed::PerturbedWorldLine;
+use crate::worldline::{Stored, WorldLine};
+use std::sync::Arc;
+
+/// First word of every state (format 1).
+const MAGIC: f64 = 7_021_931.0;
+/// Largest work counter read back (2^53: every such integer is exact in float64).
+const COUNT_MAX: usize = 1 << 53;
+
+fn push_dd(out: &mut Vec<f64>, d: DD) {
+    out.push(d.hi);
+    out.push(d.lo);
+}
+
+fn push_solution(out: &mut Vec<f64>, s: &Solution) {
+    let (dim, times, states, coeffs, dense, stats) = s.parts();
+    for n in [dim, dense as usize, stats.steps, stats.rejected, stats.rhs_evals, times.len()] {
+        out.push(n as f64);
+    }
+    for v in times.iter().chain(states).chain(coeffs) {
+        push_dd(out, *v);
+    }
+}
+
+fn body_code(b: Body) -> f64 {
+    match b {
+        Body::Earth => 0.0,
+        Body::Moon => 1.0,
+        Body::Sun => 2.0,
+    }
+}
+
+/// The words of `lines`; Err naming the first line that cannot be written out.
+pub fn encode(lines: &[Arc<dyn WorldLine>]) -> Result<Vec<f64>, String> {
+    let mut sets: Vec<&Arc<BodiesSolution>> = Vec::new();
+    let mut kinds = Vec::with_capacity(lines.len());
+    for (i, line) in lines.iter().enumerate() {
+        match line.stored() {
+            Some(Stored::Nominal(o)) => kinds.push((Stored::Nominal(o), 0)),
+            Some(Stored::Perturbed(p)) => {
+                let k = match sets.iter().position(|s| Arc::ptr_eq(s, p.bodies())) {
+                    Some(k) => k,
+                    None => {
+                        sets.push(p.bodies());
+                        sets.len() - 1
+                    }
+                };
+                kinds.push((Stored::Perturbed(p), k));
+            }
+            None => return Err(format!("world line {i} has no stored form (a test line?)")),
+        }
+    }
+    let mut out = vec![MAGIC, sets.len() as f64, lines.len() as f64];
+    for set in &sets {
+        let (bodies, sol, t_end) = set.parts();
+        out.push(bodies.len() as f64);
+        out.extend(bodies.iter().map(|b| body_code(*b)));
+        push_dd(&mut out, t_end);
+        out.push(sol.is_some() as u8 as f64);
+        if let Some(s) = sol {
+            push_solution(&mut out, s);
+        }
+    }
+    for (kind, set) in kinds {
+        match kind {
+            Stored::Nominal(o) => {
+                out.push(0.0);
+                for d in [o.radius_m, o.theta, o.psi, o.a0] {
+                    push_dd(&mut out, d);
+                }
+                out.push(o.prograde as u8 as f64);
+            }
+            Stored::Perturbed(p) => {
+                out.push(1.0);
+                out.push(set as f64);
+                push_solution(&mut out, p.solution());
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Reads words front to back; every read checks what is left.
+struct Reader<'a> {
+    words: &'a [f64],
+    at: usize,
+}
+
+impl Reader<'_> {
+    fn word(&mut self) -> Result<f64, String> {
+        let w = *self.words.get(self.at).ok_or("world-line state ends early")?;
+        self.at += 1;
+        Ok(w)
+    }
+
+    /// A count or flag: a non-negative integer below `max`.
+    fn count(&mut self, max: usize) -> Result<usize, String> {
+        let w = self.word()?;
+        if !(w >= 0.0 && w < max as f64 && w.fract() == 0.0) {
+            return Err(format!("world-line state word {} = {w} is not a count below {max}", self.at - 1));
+        }
+        Ok(w as usize)
+    }
+
+    fn dd(&mut self) -> Result<DD, String> {
+        Ok(DD { hi: self.word()?, lo: self.word()? })
+    }
+
+    fn dds(&mut self, n: usize) -> Result<Vec<DD>, String> {
+        if n.checked_mul(2).map_or(true, |m| m > self.words.len() - self.at) {
+            return Err("world-line state ends early".to_string());
+        }
+        (0..n).map(|_| self.dd()).collect()
+    }
+
+    fn solution(&mut self) -> Result<Solution, String> {
+        let dim = self.count(64)?;
+        let dense = self.count(2)? == 1;
+        let stats = RkStats {
+            steps: self.count(COUNT_MAX)?,
+            rejected: self.count(COUNT_MAX)?,
+            rhs_evals: self.count(COUNT_MAX)?,
+        };
+        let n_times = self.count(self.words.len() + 1)?;
+        let times = self.dds(n_times)?;
+        let states = self.dds(n_times.saturating_mul(dim))?;
+        let per_step = if dense { crate::rk::verner98_tableau::DEGREE * dim } else { 0 };
+        let coeffs = self.dds(n_times.saturating_sub(1).saturating_mul(per_step))?;
+        Solution::from_parts(dim, times, states, coeffs, dense, stats)
+            .ok_or_else(|| "world-line state holds an inconsistent solution".to_string())
+    }
+}
+
+/// The world lines of `encode`'s words; Err for anything `encode` cannot have written.
+pub fn decode(words: &[f64]) -> Result<Vec<Arc<dyn WorldLine>>, String> {
+    let mut r = Reader { words, at: 0 };
+    if r.word()? != MAGIC {
+        return Err("not a world-line state (wrong first word)".to_string());
+    }
+    let n_sets = r.count(words.len() + 1)?;
+    let n_lines = r.count(words.len() + 1)?;
+    let mut sets = Vec::with_capacity(n_sets);
+    for _ in 0..n_sets {
+        let n = r.count(4)?;
+        let bodies = (0..n)
+            .map(|_| match r.count(3)? {
+                0 => Ok(Body::Earth),
+                1 => Ok(Body::Moon),
+                _ => Ok(Body::Sun),
+            })
+            .collect::<Result<Vec<_>, String>>()?;
+        let t_end = r.dd()?;
+        let sol = if r.count(2)? == 1 { Some(r.solution()?) } else { None };
+        let set = BodiesSolution::from_parts(bodies, sol, t_end).ok_or("world-line state holds inconsistent bodies")?;
+        sets.push(Arc::new(set));
+    }
+    let mut lines: Vec<Arc<dyn WorldLine>> = Vec::with_capacity(n_lines);
+    for _ in 0..n_lines {
+        match r.count(2)? {
+            0 => {
+                let (radius_m, theta, psi, a0) = (r.dd()?, r.dd()?, r.dd()?, r.dd()?);
+                let prograde = r.count(2)? == 1;
+                lines.push(Arc::new(NominalWorldLine::new(CircularOrbit { radius_m, theta, psi, a0, prograde })));
+            }
+            _ => {
+                let set = sets.get(r.count(n_sets.max(1))?).ok_or("world-line state names a missing bodies set")?;
+                let sat = r.solution()?;
+                if sat.dim() != 8 || !sat.has_dense_output() {
+                    return Err("world-line state holds a satellite without its 8-component dense output".into());
+                }
+                lines.push(Arc::new(PerturbedWorldLine::new(sat, set.clone())));
+            }
+        }
+    }
+    if r.at != words.len() {
+        return Err(format!("world-line state has {} words past its end", words.len() - r.at));
+    }
+    Ok(lines)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::worldline::nominal::Constellation;
+
+    #[test]
+    fn nominal_lines_read_back_evaluate_bit_for_bit() {
+        let lines: Vec<Arc<dyn WorldLine>> = (1..=3)
+            .map(|n| {
+                Arc::new(NominalWorldLine::new(Constellation::Galileo.orbit(n, false).expect("slot")))
+                    as Arc<dyn WorldLine>
+            })
+            .collect();
+        let words = encode(&lines).expect("nominal lines have a stored form");
+        let back = decode(&words).expect("encode's words read back");
+        for (a, b) in lines.iter().zip(&back) {
+            for tau in [0.0, 1.0e13, -3.5e12] {
+                let (xa, ua) = a.event(DD::from_f64(tau)).expect("analytic");
+                let (xb, ub) = b.event(DD::from_f64(tau)).expect("analytic");
+                assert!(xa.iter().zip(&xb).chain(ua.iter().zip(&ub)).all(|(p, q)| p.hi == q.hi && p.lo == q.lo));
+            }
+        }
+    }
+
+    #[test]
+    fn malformed_words_are_errors_not_panics() {
+        let line: Arc<dyn WorldLine> =
+            Arc::new(NominalWorldLine::new(Constellation::Galileo.orbit(1, false).expect("slot")));
+        let words = encode(&[line]).expect("stored form");
+        assert!(decode(&[]).is_err());
+        assert!(decode(&words[..words.len() - 1]).is_err());
+        let mut longer = words.clone();
+        longer.push(0.0);
+        assert!(decode(&longer).is_err());
+        let mut bad_count = words.clone();
+        bad_count[2] = 1.5;
+        assert!(decode(&bad_count).is_err());
+        let mut huge = words;
+        huge[2] = 1e300;
+        assert!(decode(&huge).is_err());
+    }
+}
