@@ -23,6 +23,8 @@ peer; overhead <= 10 % for maps of >= 12 288 users.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import logging
 import platform
 import shutil
@@ -111,8 +113,9 @@ def measure(quick: bool = False, repeats: int = 2) -> dict:
             run_sweep(config, work / f"peer-{r}.zarr", workers=0)
             best["peer"] = min(best["peer"], time.perf_counter() - t)
             t = time.perf_counter()
-            for spec in expand(config):
-                rps_main(spec.map_argv(config, work / f"maps-{r}" / spec.key()))
+            with contextlib.redirect_stdout(io.StringIO()):  # one line per map otherwise
+                for spec in expand(config):
+                    rps_main(spec.map_argv(config, work / f"maps-{r}" / spec.key()))
             best["maps"] = min(best["maps"], time.perf_counter() - t)
     finally:
         client.close()

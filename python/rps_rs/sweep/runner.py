@@ -238,37 +238,60 @@ def _distributed(client, config: SweepConfig, store, pending, on_progress) -> No
 
     shared = client.scatter(config, broadcast=True)  # one copy per worker, not one per map
     prefix = f"rps-{config.fingerprint()[:12]}"
-    lines: dict = {}  # world-line key -> [future, maps still needing it]
-    by_key = {}
-    futures = []
-    for i, (spec, plan) in enumerate(pending):
-        wl_key = plan.worldlines_key()
-        if wl_key not in lines:
+    lines: dict = {}  # world-line key -> [future, maps still needing it, plan, submissions]
+    by_key: dict = {}  # map task key -> (spec, world-line key, priority, attempt)
+    futures: list = []
+
+    def lines_future(wl_key, plan):
+        entry = lines.get(wl_key)
+        if entry is None:
+            entry = lines[wl_key] = [None, 0, plan, 0]
+        if entry[0] is None or entry[0].status in ("cancelled", "lost", "error"):
             # one integration per key; Dask ships its result to every worker whose maps need it
-            f = client.submit(worldlines_of, plan, key=f"{prefix}-lines-{len(lines)}", pure=False, retries=RETRIES)
-            lines[wl_key] = [f, 0]
-        lines[wl_key][1] += 1
+            entry[0] = client.submit(
+                worldlines_of, plan, key=f"{prefix}-lines-{len(lines)}-{entry[3]}", pure=False, retries=RETRIES
+            )
+            entry[3] += 1
+        return entry[0]
+
+    def submit(spec, plan, priority: int, attempt: int):
+        wl_key = plan.worldlines_key()
         f = client.submit(
             compute_map,
             shared,
             spec,
-            lines[wl_key][0],
-            key=f"{prefix}-map-{spec.key()}",
+            lines_future(wl_key, plan),
+            key=f"{prefix}-map-{spec.key()}-{attempt}",
             pure=False,
             retries=RETRIES,
-            priority=-i,
+            priority=priority,
         )
-        by_key[f.key] = (spec, wl_key)
+        by_key[f.key] = (spec, plan, priority, attempt)
         futures.append(f)
+        return f
+
+    for i, (spec, plan) in enumerate(pending):
+        submit(spec, plan, -i, 0)
+        lines[plan.worldlines_key()][1] += 1
+    done = 0
     try:
-        for n, (future, arrays) in enumerate(as_completed(futures, with_results=True), 1):
-            spec, wl_key = by_key[future.key]
+        results = as_completed(list(futures), with_results=True)
+        for future, arrays in results:
+            spec, plan, priority, attempt = by_key.pop(future.key)
+            if isinstance(arrays, BaseException):
+                # cancelled by the scheduler (e.g. its world lines were lost with a worker): submit again
+                if attempt >= RETRIES:
+                    raise ClusterError(f"map {spec.label()} failed {attempt + 1} times on the cluster: {arrays!r}")
+                results.add(submit(spec, plan, priority, attempt + 1))
+                continue
             store.write_map(spec, arrays)
             future.release()
-            lines[wl_key][1] -= 1
-            if lines[wl_key][1] == 0:
-                lines[wl_key][0].release()  # no map needs these world lines any more
+            done += 1
+            entry = lines[plan.worldlines_key()]
+            entry[1] -= 1
+            if entry[1] == 0:
+                entry[0].release()  # no map needs these world lines any more
             if on_progress is not None:
-                on_progress(n, len(pending))
+                on_progress(done, len(pending))
     finally:
-        client.cancel(futures + [f for f, _ in lines.values()])
+        client.cancel(futures + [e[0] for e in lines.values() if e[0] is not None])
