@@ -21,6 +21,8 @@ from rps_rs.errors import EphemerisError, OutputError
 from rps_rs.maps import pipeline as maps
 from rps_rs.maps import users
 from rps_rs.positioning.emission import emission_coordinates, emission_geometry
+from rps_rs.positioning.in_view import check_light_rule
+from rps_rs.positioning.light import light_model
 from rps_rs.positioning.location import locate, locate_events
 from rps_rs.positioning.status import Status
 from rps_rs.positioning.u_error import u_errors
@@ -38,6 +40,28 @@ def corrupt_spk(tmp_path):
     p = tmp_path / "corrupt.bsp"
     p.write_bytes(b"DAF/SPK " + b"\xff" * 2000)
     return p
+
+
+def spk_without_planets(tmp_path):
+    """An excerpt of DE421 (Dec 2018) with the Earth, Moon and Sun segments only (jplephem's excerpter)."""
+    from jplephem.daf import DAF
+    from jplephem.excerpter import write_excerpt
+    from jplephem.spk import SPK
+
+    from rps_rs.worldlines.ephemeris import default_spk_path
+
+    out = tmp_path / "earth-moon-sun.bsp"
+    with open(default_spk_path(), "rb") as f:
+        spk = SPK(DAF(f))
+        keep = [s for s, seg in zip(spk.daf.summaries(), spk.segments) if seg.target in (3, 10, 301, 399)]
+        with open(out, "w+b") as o:
+            write_excerpt(spk, o, 2458450.5, 2458490.5, keep)
+    return str(out)
+
+
+def map_19h(tmp_path):
+    """argv of the paper's 19 h / 15000 km map into tmp_path / "m" (flags may follow)."""
+    return ["map", "--satellites", "2,5,20,23", "--t-hours", "19", "--radius-km", "15000", "--out", str(tmp_path / "m")]
 
 
 def empty_spk(tmp_path):
@@ -259,6 +283,51 @@ API_ROWS = [
         r"zonal degree 4: the EGM2008 zonal terms are available with metric 'gcrs' only",
     ),
     (
+        "orbit-unknown-integrator",
+        lambda p: integrate_orbits([1], case="earth", integrator="rk4"),
+        ValueError,
+        r"unknown integrator 'rk4': valid direct, encke",
+    ),
+    (
+        "orbit-encke-with-gcrs-metric",
+        lambda p: integrate_orbits([1], case="earth", metric="gcrs", integrator="encke"),
+        ValueError,
+        r"integrator 'encke' with metric 'gcrs' invalid: the Encke integrator is available with metric 'paper' only",
+    ),
+    (
+        "orbit-unknown-body",
+        lambda p: integrate_orbits([1], case="earth", metric="gcrs", bodies="moon,pluto"),
+        ValueError,
+        r"unknown body 'pluto': valid moon, sun, venus, mars, jupiter",
+    ),
+    (
+        "orbit-body-twice",
+        lambda p: integrate_orbits([1], case="earth", metric="gcrs", bodies=["mars", "mars"]),
+        ValueError,
+        r"body 'mars' appears twice: each body may appear once",
+    ),
+    (
+        "orbit-planet-with-paper-metric",
+        lambda p: integrate_orbits([1], case="all", bodies="jupiter"),
+        ValueError,
+        r"body 'jupiter' enters the GCRS metric only: valid with metric 'paper' moon, sun",
+    ),
+    (
+        "orbit-body-not-in-kernel",
+        lambda p: integrate_orbits([1], case="all", metric="gcrs", bodies="venus", spk=spk_without_planets(p)),
+        EphemerisError,
+        r"SPK kernel '.*earth-moon-sun\.bsp' does not hold body 'venus': it lacks segments \(center, target\) "
+        r"\[\(0, 2\)\]; bodies it holds: moon, sun",
+    ),
+    (
+        "track-unknown-metric",
+        lambda p: __import__("rps_rs").receiver_track(
+            0.0, 0.0, 0.0, "2024-03-20T00:00:00Z", 1.0, 600.0, "galileo-fs", "max-j", "all", p, metric="iau"
+        ),
+        ValueError,
+        r"unknown metric 'iau': valid paper, gcrs",
+    ),
+    (
         "orbit-duplicate-satellites",
         lambda p: integrate_orbits([1, 1], case="earth"),
         ValueError,
@@ -424,6 +493,49 @@ API_ROWS = [
         ValueError,
         r"key 'radius_km': 15000\.0 is not a list; allowed: a non-empty list of distinct sphere radii",
     ),
+    (
+        "light-unknown-model",
+        lambda p: emission_coordinates(EVENT, lines(), light="newton"),
+        ValueError,
+        r"unknown light model 'newton'; valid: minkowski, shapiro",
+    ),
+    (
+        "light-unknown-shapiro-body",
+        lambda p: light_model("shapiro", "earth,moon"),
+        ValueError,
+        r"unknown shapiro body 'moon'; valid: earth, sun",
+    ),
+    (
+        "light-sun-time-not-finite",
+        lambda p: light_model("shapiro", "earth,sun", t_s=float("nan")),
+        ValueError,
+        r"shapiro body 'sun': t_s must be a finite time in s after the epoch, got nan",
+    ),
+    (
+        "light-sun-without-position",
+        lambda p: emission_coordinates(EVENT, lines(), light=light_model("shapiro", "earth,sun")),
+        ValueError,
+        r"shapiro body 'sun' needs the Sun's position",
+    ),
+    (
+        "light-rule-all-in-view",
+        lambda p: check_light_rule("all-in-view", "shapiro"),
+        ValueError,
+        r"select 'all-in-view' is not available with Shapiro light yet; valid with --light shapiro: fixed, max-j, "
+        r"min-gdop",
+    ),
+    (
+        "map-unknown-quantity",
+        lambda p: maps.validate_quantity("v-error"),
+        ValueError,
+        r"unknown quantity 'v-error'; valid: u-error, s-error",
+    ),
+    (
+        "map-s-error-minkowski",
+        lambda p: maps.validate_quantity("s-error", "minkowski"),
+        ValueError,
+        r"quantity s-error .*: light must be shapiro, got minkowski",
+    ),
 ]
 
 
@@ -489,6 +601,66 @@ def _free_port():
 
 # (id, argv(tmp_path), stderr regex)
 CLI_ROWS = [
+    (
+        "map-unknown-light",
+        lambda p: [*MAP, "--satellites", "2,5,20,23", "--light", "newton", "--out", str(p / "o")],
+        r"unknown light model 'newton'; valid: minkowski, shapiro",
+    ),
+    (
+        "map-unknown-shapiro-body",
+        lambda p: [
+            *MAP,
+            "--satellites",
+            "2,5,20,23",
+            "--light",
+            "shapiro",
+            "--shapiro-bodies",
+            "earth,moon",
+            "--out",
+            str(p / "o"),
+        ],
+        r"unknown shapiro body 'moon'; valid: earth, sun",
+    ),
+    (
+        "map-shapiro-bodies-without-shapiro",
+        lambda p: [*MAP, "--satellites", "2,5,20,23", "--shapiro-bodies", "earth,sun", "--out", str(p / "o")],
+        r"--shapiro-bodies earth,sun needs --light shapiro",
+    ),
+    (
+        "track-shapiro-min-dd",
+        lambda p: _track(p, "--select", "min-dd", "--light", "shapiro"),
+        r"select 'min-dd' is not available with Shapiro light yet",
+    ),
+    (
+        "track-unknown-light",
+        lambda p: _track(p, "--light", "newton"),
+        r"unknown light model 'newton'; valid: minkowski, shapiro",
+    ),
+    (
+        "map-unknown-quantity",
+        lambda p: [*MAP, "--satellites", "2,5,20,23", "--quantity", "v-error", "--out", str(p / "o")],
+        r"unknown quantity 'v-error'; valid: u-error, s-error",
+    ),
+    (
+        "map-s-error-minkowski",
+        lambda p: [
+            *MAP,
+            "--satellites",
+            "2,5,20,23",
+            "--quantity",
+            "s-error",
+            "--light",
+            "minkowski",
+            "--out",
+            str(p / "o"),
+        ],
+        r"light must be shapiro, got minkowski",
+    ),
+    (
+        "map-shapiro-in-view",
+        lambda p: [*MAP, "--satellites", "2,5,20,23", "--visibility", "--light", "shapiro", "--out", str(p / "o")],
+        r"--quantity s-error and --light shapiro are not available with --surface",
+    ),
     (
         "map-duplicate-satellites",
         lambda p: [*MAP, "--satellites", "2,5,20,20", "--out", str(p / "o")],
@@ -559,6 +731,57 @@ CLI_ROWS = [
         "orbit-unknown-metric",
         lambda p: ["orbit", "--metric", "schwarzschild"],
         r"unknown metric 'schwarzschild': valid paper, gcrs",
+    ),
+    (
+        "orbit-unknown-integrator",
+        lambda p: ["orbit", "--integrator", "rk4"],
+        r"unknown integrator 'rk4': valid direct, encke",
+    ),
+    (
+        "orbit-encke-with-gcrs-metric",
+        lambda p: ["orbit", "--metric", "gcrs", "--integrator", "encke"],
+        r"integrator 'encke' with metric 'gcrs' invalid: the Encke integrator is available with metric 'paper' only",
+    ),
+    (
+        "orbit-unknown-body",
+        lambda p: ["orbit", "--metric", "gcrs", "--bodies", "venus,ceres"],
+        r"unknown body 'ceres': valid moon, sun, venus, mars, jupiter",
+    ),
+    (
+        "map-planet-with-paper-metric",
+        lambda p: [*map_19h(p), "--bodies", "venus"],
+        r"body 'venus' enters the GCRS metric only: valid with metric 'paper' moon, sun",
+    ),
+    (
+        "map-zonal-7",
+        lambda p: [*map_19h(p), "--metric", "gcrs", "--zonal", "7"],
+        r"zonal degree 7 invalid: valid 2\.\.6",
+    ),
+    (
+        "track-unknown-metric",
+        lambda p: [
+            "track",
+            "--lat",
+            "0",
+            "--lon",
+            "0",
+            "--start",
+            "2024-03-20T00:00:00Z",
+            "--hours",
+            "1",
+            "--step-s",
+            "600",
+            "--metric",
+            "iau",
+            "--out",
+            str(p / "t"),
+        ],
+        r"unknown metric 'iau': valid paper, gcrs",
+    ),
+    (
+        "orbit-body-not-in-kernel",
+        lambda p: ["orbit", "--metric", "gcrs", "--bodies", "jupiter", "--spk", spk_without_planets(p)],
+        r"does not hold body 'jupiter': it lacks segments \(center, target\) \[\(0, 5\)\]",
     ),
     (
         "orbit-radius-inside-earth",

@@ -3,7 +3,8 @@
 Oracle: the original set itself. Every kind of line the package makes is
 pickled and read back: nominal circles (preset numbers and named
 constellations), perturbed geodesics of the paper metric (bodies shared by the
-set) and of the GCRS metric; X, U and status of ``evaluate`` and the U-errors
+set), Encke trajectories (nominal circle plus integrated deviation), and of
+the GCRS metric with tidal planets; X, U and status of ``evaluate`` and the U-errors
 of users must have the same bits. Malformed states are refused with a
 ValueError, never a crash.
 """
@@ -28,7 +29,10 @@ def same_bits(a, b) -> bool:
 def lines_of_every_kind():
     yield "nominal galileo", WorldLines.nominal("galileo", [2, 5, 20, 23])
     yield "perturbed paper metric", integrate_orbits([2, 5, 20, 23], case="all").worldlines()
+    yield "perturbed paper metric, encke", integrate_orbits([2, 5], case="all", integrator="encke").worldlines()
     yield "perturbed gcrs metric", integrate_orbits([1, 7], case="all", metric="gcrs").worldlines()
+    planets = integrate_orbits([3], case="all", metric="gcrs", bodies="venus,jupiter")
+    yield "perturbed gcrs metric, planets", planets.worldlines()
     mixed = satellite_worldlines("galileo-fs:A1,gps-sps:C1", "2024-03-20T00:00:00", "moon+sun", 3.0e13)
     yield "named constellations, nominal", mixed.nominal
     yield "named constellations, perturbed", mixed.perturbed

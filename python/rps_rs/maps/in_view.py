@@ -39,6 +39,7 @@ from ..receivers.timescales import utc_after
 from ..receivers.visibility import occultation, visibility
 from ..worldlines.constellations import candidate_satellites, orbital_elements, satellite_worldlines
 from ..worldlines.ephemeris import PRESET_EPOCH_UTC
+from ..worldlines.metric import PAPER, MetricChoice, metric_choice
 from . import users
 from .pipeline import MapRun, summarise, validate_case, validate_cutoff_km, validate_direction, write_map_files
 from .solvers import MAP_STATUS_CODES
@@ -76,6 +77,7 @@ class InViewPlan:
     names: list
     ids: tuple
     fixed: object
+    metric: MetricChoice = PAPER
 
     def params(self, pdf: bool) -> dict:
         """The stage-manifest parameters (another value never reuses a map)."""
@@ -97,23 +99,25 @@ class InViewPlan:
             "visibility": self.visibility,
             "pdf": bool(pdf),
             "codes": asdict(MAP_STATUS_CODES),
+            **self.metric.summary_items(),
         }
 
     def worldlines_key(self) -> tuple:
-        """What the world lines depend on: satellites, epoch, case and the span (users' time + 1 s)."""
+        """What the world lines depend on: satellites, epoch, case, the span (users' time + 1 s) and the metric."""
         span = None if self.case == "nominal" else (self.t_hours * 3600.0 + 1.0) * C_M_S
-        return (tuple(self.ids), self.epoch, self.case, span)
+        return (tuple(self.ids), self.epoch, self.case, span, self.metric)
 
     def worldlines(self):
         """The candidates' nominal and perturbed world lines, integrated to the users' time plus 1 s."""
-        ids, epoch, case, span = self.worldlines_key()
-        return satellite_worldlines(list(ids), epoch, case, span)
+        ids, epoch, case, span, metric = self.worldlines_key()
+        return satellite_worldlines(list(ids), epoch, case, span, metric=metric)
 
     def title(self) -> str:
-        """The image title: quantity, time, surface or sphere, rule, constellations, case."""
+        """The image title: quantity, time, surface or sphere, rule, constellations, case (and a non-paper metric)."""
         where = f"WGS84 h = {self.height_m:g} m" if self.surface else f"R = {self.radius_km:g} km"
         return (
             f"Δ_d (km)   t = {self.t_hours:g} h   {where}   {self.select} of {', '.join(self.names)}   case {self.case}"
+            + self.metric.title_suffix()
         )
 
     def arrays(self, lines, on_chunk: Optional[Callable[[int, int], None]] = None) -> dict:
@@ -187,6 +191,9 @@ def plan_in_view_map(
     visibility_on: bool = True,
     satellites=None,
     epoch: str = PRESET_EPOCH_UTC,
+    metric: str = "paper",
+    zonal: int = 2,
+    bodies=(),
 ) -> InViewPlan:
     """Validate the parameters of :func:`in_view_map` (same names and meaning) before any work.
 
@@ -206,6 +213,7 @@ def plan_in_view_map(
     if select not in RULES:
         raise ValueError(f"select: unknown rule {select!r}; valid: {', '.join(RULES)}")
     case = validate_case(case)
+    choice = metric_choice(metric, zonal, bodies)
     direction = validate_direction(direction)
     cutoff = validate_cutoff_km(cutoff_km)
     if surface is not None and surface not in SURFACES:
@@ -243,6 +251,7 @@ def plan_in_view_map(
         names=names,
         ids=tuple(ids),
         fixed=fixed,
+        metric=choice,
     )
 
 
@@ -302,6 +311,9 @@ def in_view_map(
         Also write ``map.pdf``.
     on_chunk : callable or None, optional
         ``on_chunk(done, total)`` after each block of users.
+    metric, zonal, bodies : optional
+        The metric of the perturbed world lines, as :func:`~rps_rs.worldlines.metric.metric_choice`
+        takes them (default the paper's, nothing added).
 
     Returns
     -------
@@ -354,6 +366,7 @@ def in_view_map(
         n_too_few_in_view=int(np.sum(status == Status.TOO_FEW_IN_VIEW)),
         n_visible_min=int(n_visible.min()),
         n_visible_max=int(n_visible.max()),
+        **plan.metric.summary_items(),
     )
     title = plan.title()
     job.run_stage(STAGE_NAME, params, lambda st: write_map_files(st, arrays, summary, title, cutoff, pdf))

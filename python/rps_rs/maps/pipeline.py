@@ -7,10 +7,14 @@ pipeline does not depend on which solver fills the arrays):
 ``build_worldlines(satellites=(a, b, c, d), case=str, t_hours=float) -> object``
     The world lines the positioning needs (nominal and, unless ``case`` is
     ``"nominal"``, perturbed). Raise ValueError if ``t_hours`` is outside
-    their span. Timed as ``worldlines_wall_s``.
+    their span. Timed as ``worldlines_wall_s``. When the object has a ``metric``
+    attribute (a :class:`~rps_rs.worldlines.metric.MetricChoice`) other than the
+    paper's, the summary records ``metric``, ``zonal`` and ``bodies`` and the title says it.
 ``compute(events_dd, worldlines, direction) -> mapping``
     ``events_dd``: (N, 4, 2) user events (t, x, y, z) in metres as (hi, lo)
-    pairs. Returns arrays of length N in the same order: ``delta_d_m``,
+    pairs. For a map other than the default (U-error on Minkowski light) it
+    is called with the keywords ``quantity`` and ``light`` too. Returns
+    arrays of length N in the same order: ``delta_d_m``,
     ``delta_t_m``, ``jacobian``, ``tetra_volume`` (float64, NaN where there
     is no value) and ``status`` (integers, see :class:`StatusCodes`). Timed,
     summed over chunks, as ``wall_s``.
@@ -39,7 +43,9 @@ from ..constants import GALILEO_SATELLITES
 from ..errors import RpsError
 from ..io import outputs, stages
 from ..paper import style
+from ..positioning.light import Light, as_light
 from ..positioning.u_error import DIRECTIONS
+from ..worldlines.metric import MetricChoice
 from ..worldlines.orbits import CASES as PERTURBATION_CASES
 from . import files, users
 
@@ -54,6 +60,8 @@ __all__ = [
     "validate_direction",
     "validate_cutoff_km",
     "validate_radius_km",
+    "validate_quantity",
+    "QUANTITIES",
     "summarise",
     "uerror_map",
     "write_map_files",
@@ -66,6 +74,8 @@ __all__ = [
 CASES = ("nominal", *PERTURBATION_CASES)
 #: Users per ``compute`` call of ``rps-rs map`` and of a sweep (progress granularity; no result depends on it).
 CHUNK_USERS = 1024
+#: Map quantities: the U-error (world lines) and the S-error (Shapiro emission, Minkowski location).
+QUANTITIES = ("u-error", "s-error")
 #: Stage name of a map in its directory's manifest.
 STAGE_NAME = "uerror-map"
 _FLOAT_ARRAYS = ("delta_d_m", "delta_t_m", "jacobian", "tetra_volume")
@@ -164,6 +174,29 @@ def validate_direction(direction) -> str:
     return direction
 
 
+def validate_quantity(quantity, light=None) -> tuple[str, Light]:
+    """The map quantity and its light; ValueError for an unknown quantity or light, or an S-error on Minkowski light.
+
+    The S-error's light defaults to ``"shapiro"`` (the Earth's delay); the U-error's to ``"minkowski"``.
+    """
+    if quantity not in QUANTITIES:
+        raise ValueError(f"unknown quantity {quantity!r}; valid: {', '.join(QUANTITIES)}")
+    lt = as_light("shapiro" if light is None and quantity == "s-error" else light)
+    if quantity == "s-error" and lt.is_minkowski:
+        raise ValueError(
+            "quantity s-error locates with Minkowski light the emission coordinates of Shapiro light: "
+            "light must be shapiro, got minkowski"
+        )
+    return quantity, lt
+
+
+def _light_extras(quantity: str, light: Light) -> dict:
+    """Summary and manifest keys of a non-default map (none for the U-error on Minkowski light)."""
+    if quantity == "u-error" and light.is_minkowski:
+        return {}
+    return {"quantity": quantity, **light.describe()}
+
+
 def validate_cutoff_km(cutoff_km) -> float | None:
     """None or a positive finite cut-off in km; ValueError otherwise."""
     if cutoff_km is None:
@@ -256,8 +289,10 @@ def uerror_map(
     pdf: bool = False,
     solver_tag: str | None = None,
     epoch: str | None = None,
+    quantity: str = "u-error",
+    light=None,
 ) -> MapRun:
-    """Compute and write one U-error map (see the module docstring for the callables and files).
+    """Compute and write one U-error (or S-error) map (see the module docstring for the callables and files).
 
     Parameters
     ----------
@@ -295,6 +330,14 @@ def uerror_map(
     epoch : str or None, optional
         The world lines' epoch when it is not the preset's (recorded in ``summary.json`` and the
         image title; the solvers themselves carry it). None: the preset's, recorded nowhere.
+    quantity : {"u-error", "s-error"}, optional
+        The U-error (default), or the S-error: Delta_d of a receiver that locates itself with
+        Minkowski light (TX) from emission coordinates made with Shapiro light (XT), both on the
+        case's world lines. Files as for the U-error; the summary adds ``quantity``, ``light``
+        and ``shapiro_bodies``.
+    light : str or rps_rs.positioning.light.Light or None, optional
+        The light of the positioning: ``"minkowski"`` (default for the U-error) or
+        ``"shapiro"`` (default for the S-error), or a Light with its bodies.
 
     Returns
     -------
@@ -305,7 +348,7 @@ def uerror_map(
     ValueError
         Before any work: unknown or duplicate satellites or not exactly four, an Nside that is
         not a power of two, a radius that is not positive and finite, a non-finite time, an
-        unknown case or direction, a bad cut-off or chunk size.
+        unknown case, direction, quantity or light, a bad cut-off or chunk size.
     rps_rs.OutputError
         If ``out_dir`` cannot be created or written or lacks space (before any work).
     rps_rs.RpsError
@@ -320,6 +363,8 @@ def uerror_map(
     case = validate_case(case)
     direction = validate_direction(direction)
     cutoff = validate_cutoff_km(cutoff_km)
+    quantity, light_ = validate_quantity(quantity, light)
+    extras = _light_extras(quantity, light_)
     if chunk_size is not None and (isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1):
         raise ValueError(f"chunk_size must be a positive integer or None, got {chunk_size!r}")
     if not callable(compute) or not callable(build_worldlines):
@@ -337,6 +382,7 @@ def uerror_map(
         "pdf": bool(pdf),
         "codes": asdict(codes),
         "solver": solver_tag or _solver_tag(compute, build_worldlines),
+        **extras,
     }
     if job.is_complete(STAGE_NAME, params):
         return MapRun(job.path, json.loads((job.path / "summary.json").read_text()), True)
@@ -346,7 +392,15 @@ def uerror_map(
     worldlines = build_worldlines(satellites=sats, case=case, t_hours=hours)
     worldlines_wall_s = time.perf_counter() - t0
     arrays, wall_s = position_users(
-        crowd.events_dd, worldlines, direction, compute, codes=codes, chunk_size=chunk_size, on_chunk=on_chunk
+        crowd.events_dd,
+        worldlines,
+        direction,
+        compute,
+        codes=codes,
+        chunk_size=chunk_size,
+        on_chunk=on_chunk,
+        quantity=quantity if extras else None,
+        light=light_,
     )
 
     summary = summarise(arrays, codes)
@@ -362,11 +416,18 @@ def uerror_map(
         cutoff_km=cutoff,
         n_users=npix,
         status_codes=asdict(codes),
+        **extras,
     )
-    title = files.map_title("Δ_d (km)", t_hours=hours, radius_km=r_km, satellites=sats, case=case)
+    label = "S-error Δ_d (km)" if quantity == "s-error" else "Δ_d (km)"
+    title = files.map_title(label, t_hours=hours, radius_km=r_km, satellites=sats, case=case)
     if epoch is not None:  # only a non-preset epoch is recorded, so the preset's files keep their bytes
         summary["epoch"] = epoch
         title += f"   epoch {epoch}"
+    # world lines of another metric than the paper's say so (the paper's maps keep their files)
+    choice = getattr(worldlines, "metric", None)
+    if isinstance(choice, MetricChoice):
+        summary.update(choice.summary_items())
+        title += choice.title_suffix()
     job.run_stage(STAGE_NAME, params, lambda st: write_map_files(st, arrays, summary, title, cutoff, pdf))
     return MapRun(job.path, summary, False)
 
@@ -380,6 +441,8 @@ def position_users(
     codes: StatusCodes = StatusCodes(),
     chunk_size: int | None = None,
     on_chunk: Callable[[int, int], None] | None = None,
+    quantity: str | None = None,
+    light=None,
 ) -> tuple[dict, float]:
     """The positioning step of :func:`uerror_map`: ``compute`` over blocks of users, checked and joined.
 
@@ -399,6 +462,11 @@ def position_users(
         Users per ``compute`` call (None: all at once).
     on_chunk : callable or None, optional
         ``on_chunk(done, total)`` after each block.
+    quantity : str or None, optional
+        A validated quantity of a non-default map, passed on as ``compute(..., quantity=, light=)``;
+        None (the U-error on Minkowski light): ``compute`` gets the three arguments alone.
+    light : rps_rs.positioning.light.Light or None, optional
+        The validated light passed on with ``quantity``.
 
     Returns
     -------
@@ -418,7 +486,10 @@ def position_users(
     for start in range(0, npix, step):
         stop = min(npix, start + step)
         t0 = time.perf_counter()
-        part = compute(events_dd[start:stop], worldlines, direction)
+        if quantity is None:
+            part = compute(events_dd[start:stop], worldlines, direction)
+        else:
+            part = compute(events_dd[start:stop], worldlines, direction, quantity=quantity, light=light)
         wall_s += time.perf_counter() - t0
         parts.append(_check_result(part, stop - start, codes))
         if on_chunk is not None:

@@ -6,17 +6,24 @@
 //! `MAGIC, n_bodies_sets, n_lines`, then each bodies set (`n_bodies`, body
 //! codes, `t_end`, `has_solution`, [solution]), then each line (`0` and the
 //! circular orbit's radius, theta, psi, a0, prograde; or `1`, the index of its
-//! bodies set, and its solution). A solution is `dim, dense, steps, rejected,
-//! rhs_evals, n_times`, then the times, the states and the coefficients.
+//! bodies set, and its solution; or `2` for an Encke trajectory, the index of
+//! its bodies set, its nominal orbit as for `0`, and the deviation's mixed
+//! solution). A solution is `dim, dense, steps, rejected, rhs_evals,
+//! n_times`, then the times, the states and the coefficients; a mixed
+//! solution is `steps, rejected, rhs_evals, n_times`, then the times, the 8
+//! double-double components of each state and the float64 coefficients.
 //! Reading rebuilds exactly the values written (the lazily built tables are
 //! derived again from them), so a line read back evaluates bit for bit like
 //! the original. Malformed input is an error, never a panic.
 
 use crate::dd::DD;
-use crate::dynamics::bodies::{BodiesSolution, Body};
+use crate::dynamics::bodies::{BodiesSolution, Body, MAX_BODIES};
+use crate::rk::mixed::MixedSolution;
+use crate::rk::verner98_tableau::DEGREE;
 use crate::rk::{RkStats, Solution};
+use crate::worldline::encke::EnckeTrajectory;
 use crate::worldline::nominal::{CircularOrbit, NominalWorldLine};
-use crate::worldline::perturbed::PerturbedWorldLine;
+use crate::worldline::perturbed::{PerturbedWorldLine, Trajectory};
 use crate::worldline::{Stored, WorldLine};
 use std::sync::Arc;
 
@@ -32,20 +39,43 @@ fn push_dd(out: &mut Vec<f64>, d: DD) {
 
 fn push_solution(out: &mut Vec<f64>, s: &Solution) {
     let (dim, times, states, coeffs, dense, stats) = s.parts();
-    for n in [dim, dense as usize, stats.steps, stats.rejected, stats.rhs_evals, times.len()] {
-        out.push(n as f64);
-    }
+    out.push(dim as f64);
+    out.push(dense as u8 as f64);
+    push_stats(out, stats);
+    out.push(times.len() as f64);
     for v in times.iter().chain(states).chain(coeffs) {
         push_dd(out, *v);
     }
 }
 
-fn body_code(b: Body) -> f64 {
-    match b {
-        Body::Earth => 0.0,
-        Body::Moon => 1.0,
-        Body::Sun => 2.0,
+fn push_stats(out: &mut Vec<f64>, stats: RkStats) {
+    for n in [stats.steps, stats.rejected, stats.rhs_evals] {
+        out.push(n as f64);
     }
+}
+
+fn push_mixed(out: &mut Vec<f64>, s: &MixedSolution<8>) {
+    let (times, states, coeffs, stats) = s.parts();
+    push_stats(out, stats);
+    out.push(times.len() as f64);
+    for v in times.iter().chain(states.iter().flatten()) {
+        push_dd(out, *v);
+    }
+    out.extend(coeffs.iter().flatten());
+}
+
+fn push_orbit(out: &mut Vec<f64>, o: &CircularOrbit) {
+    for d in [o.radius_m, o.theta, o.psi, o.a0] {
+        push_dd(out, d);
+    }
+    out.push(o.prograde as u8 as f64);
+}
+
+/// The bodies in their code order (a body's code is its index).
+const BODY_CODES: [Body; MAX_BODIES] = [Body::Earth, Body::Moon, Body::Sun, Body::Venus, Body::Mars, Body::Jupiter];
+
+fn body_code(b: Body) -> f64 {
+    BODY_CODES.iter().position(|c| *c == b).expect("every body has a code") as f64
 }
 
 /// The words of `lines`; Err naming the first line that cannot be written out.
@@ -83,16 +113,22 @@ pub fn encode(lines: &[Arc<dyn WorldLine>]) -> Result<Vec<f64>, String> {
         match kind {
             Stored::Nominal(o) => {
                 out.push(0.0);
-                for d in [o.radius_m, o.theta, o.psi, o.a0] {
-                    push_dd(&mut out, d);
+                push_orbit(&mut out, o);
+            }
+            Stored::Perturbed(p) => match p.trajectory() {
+                Trajectory::Direct(sat) => {
+                    out.push(1.0);
+                    out.push(set as f64);
+                    push_solution(&mut out, sat);
                 }
-                out.push(o.prograde as u8 as f64);
-            }
-            Stored::Perturbed(p) => {
-                out.push(1.0);
-                out.push(set as f64);
-                push_solution(&mut out, p.solution());
-            }
+                Trajectory::Encke(e) => {
+                    let (nominal, dev) = e.parts();
+                    out.push(2.0);
+                    out.push(set as f64);
+                    push_orbit(&mut out, &nominal.orbit);
+                    push_mixed(&mut out, dev);
+                }
+            },
         }
     }
     Ok(out)
@@ -131,18 +167,45 @@ impl Reader<'_> {
         (0..n).map(|_| self.dd()).collect()
     }
 
-    fn solution(&mut self) -> Result<Solution, String> {
-        let dim = self.count(64)?;
-        let dense = self.count(2)? == 1;
-        let stats = RkStats {
+    fn stats(&mut self) -> Result<RkStats, String> {
+        Ok(RkStats {
             steps: self.count(COUNT_MAX)?,
             rejected: self.count(COUNT_MAX)?,
             rhs_evals: self.count(COUNT_MAX)?,
-        };
+        })
+    }
+
+    fn orbit(&mut self) -> Result<CircularOrbit, String> {
+        let (radius_m, theta, psi, a0) = (self.dd()?, self.dd()?, self.dd()?, self.dd()?);
+        let prograde = self.count(2)? == 1;
+        Ok(CircularOrbit { radius_m, theta, psi, a0, prograde })
+    }
+
+    fn mixed(&mut self) -> Result<MixedSolution<8>, String> {
+        let stats = self.stats()?;
+        let n_times = self.count(self.words.len() + 1)?;
+        let times = self.dds(n_times)?;
+        let flat = self.dds(n_times.saturating_mul(8))?;
+        let states = flat.chunks_exact(8).map(|c| std::array::from_fn(|k| c[k])).collect();
+        let n_coeffs = n_times.saturating_sub(1).saturating_mul(DEGREE * 8);
+        if n_coeffs > self.words.len() - self.at {
+            return Err("world-line state ends early".to_string());
+        }
+        let words = &self.words[self.at..self.at + n_coeffs];
+        self.at += n_coeffs;
+        let coeffs = words.chunks_exact(8).map(|c| std::array::from_fn(|k| c[k])).collect();
+        MixedSolution::from_parts(times, states, coeffs, stats)
+            .ok_or_else(|| "world-line state holds an inconsistent Encke deviation".to_string())
+    }
+
+    fn solution(&mut self) -> Result<Solution, String> {
+        let dim = self.count(64)?;
+        let dense = self.count(2)? == 1;
+        let stats = self.stats()?;
         let n_times = self.count(self.words.len() + 1)?;
         let times = self.dds(n_times)?;
         let states = self.dds(n_times.saturating_mul(dim))?;
-        let per_step = if dense { crate::rk::verner98_tableau::DEGREE * dim } else { 0 };
+        let per_step = if dense { DEGREE * dim } else { 0 };
         let coeffs = self.dds(n_times.saturating_sub(1).saturating_mul(per_step))?;
         Solution::from_parts(dim, times, states, coeffs, dense, stats)
             .ok_or_else(|| "world-line state holds an inconsistent solution".to_string())
@@ -159,14 +222,8 @@ pub fn decode(words: &[f64]) -> Result<Vec<Arc<dyn WorldLine>>, String> {
     let n_lines = r.count(words.len() + 1)?;
     let mut sets = Vec::with_capacity(n_sets);
     for _ in 0..n_sets {
-        let n = r.count(4)?;
-        let bodies = (0..n)
-            .map(|_| match r.count(3)? {
-                0 => Ok(Body::Earth),
-                1 => Ok(Body::Moon),
-                _ => Ok(Body::Sun),
-            })
-            .collect::<Result<Vec<_>, String>>()?;
+        let n = r.count(MAX_BODIES + 1)?;
+        let bodies = (0..n).map(|_| Ok(BODY_CODES[r.count(MAX_BODIES)?])).collect::<Result<Vec<_>, String>>()?;
         let t_end = r.dd()?;
         let sol = if r.count(2)? == 1 { Some(r.solution()?) } else { None };
         let set = BodiesSolution::from_parts(bodies, sol, t_end).ok_or("world-line state holds inconsistent bodies")?;
@@ -174,21 +231,23 @@ pub fn decode(words: &[f64]) -> Result<Vec<Arc<dyn WorldLine>>, String> {
     }
     let mut lines: Vec<Arc<dyn WorldLine>> = Vec::with_capacity(n_lines);
     for _ in 0..n_lines {
-        match r.count(2)? {
-            0 => {
-                let (radius_m, theta, psi, a0) = (r.dd()?, r.dd()?, r.dd()?, r.dd()?);
-                let prograde = r.count(2)? == 1;
-                lines.push(Arc::new(NominalWorldLine::new(CircularOrbit { radius_m, theta, psi, a0, prograde })));
-            }
-            _ => {
-                let set = sets.get(r.count(n_sets.max(1))?).ok_or("world-line state names a missing bodies set")?;
-                let sat = r.solution()?;
-                if sat.dim() != 8 || !sat.has_dense_output() {
-                    return Err("world-line state holds a satellite without its 8-component dense output".into());
-                }
-                lines.push(Arc::new(PerturbedWorldLine::new(sat, set.clone())));
-            }
+        let kind = r.count(3)?;
+        if kind == 0 {
+            lines.push(Arc::new(NominalWorldLine::new(r.orbit()?)));
+            continue;
         }
+        let set = sets.get(r.count(n_sets.max(1))?).ok_or("world-line state names a missing bodies set")?.clone();
+        let traj = if kind == 1 {
+            let sat = r.solution()?;
+            if sat.dim() != 8 || !sat.has_dense_output() {
+                return Err("world-line state holds a satellite without its 8-component dense output".into());
+            }
+            Trajectory::Direct(sat)
+        } else {
+            let nominal = NominalWorldLine::new(r.orbit()?);
+            Trajectory::Encke(Box::new(EnckeTrajectory::from_parts(nominal, r.mixed()?)))
+        };
+        lines.push(Arc::new(PerturbedWorldLine::new(traj, set)));
     }
     if r.at != words.len() {
         return Err(format!("world-line state has {} words past its end", words.len() - r.at));
@@ -217,6 +276,51 @@ mod tests {
                 let (xb, ub) = b.event(DD::from_f64(tau)).expect("analytic");
                 assert!(xa.iter().zip(&xb).chain(ua.iter().zip(&ub)).all(|(p, q)| p.hi == q.hi && p.lo == q.lo));
             }
+        }
+    }
+
+    /// Oracle: the original lines themselves (an Encke and a direct
+    /// satellite sharing the Moon and Sun, and a line against Venus): read
+    /// back, every event and raw state is the same bit for bit.
+    #[test]
+    fn encke_and_direct_lines_read_back_evaluate_bit_for_bit() {
+        use crate::dynamics::bodies::state_from_si;
+        use crate::dynamics::geodesic::Case;
+        use crate::dynamics::Metric;
+        use crate::worldline::perturbed::{bodies_t_end_m, integrate_satellite, Integrator};
+        let orbit = Constellation::Galileo.orbit(2, false).expect("slot");
+        let moon = state_from_si([3.56e8, -1.66e8, -9.5e7], [436.6, 817.3, 276.7]);
+        let sun = state_from_si([-2.2e10, -1.3e11, -5.8e10], [2.9e4, -4.5e3, -1.9e3]);
+        let venus = state_from_si([4.1e10, 2.0e10, 9.0e9], [-1.0e4, 2.0e4, 8.0e3]);
+        let t_end = bodies_t_end_m(&[orbit], 0.3);
+        let shared = [(Body::Moon, moon), (Body::Sun, sun)];
+        let bodies = Arc::new(BodiesSolution::integrate(&shared, t_end, 1e-18).expect("bodies"));
+        let planets = Arc::new(BodiesSolution::integrate(&[(Body::Venus, venus)], t_end, 1e-18).expect("bodies"));
+        let case = Case::parse("all").expect("case");
+        let run = |b: &Arc<BodiesSolution>, metric, integ| -> Arc<dyn WorldLine> {
+            integrate_satellite(b.clone(), metric, integ, case, &orbit, 0.3, 1e-16).expect("orbit").line
+        };
+        let lines = [
+            run(&bodies, Metric::Paper, Integrator::Encke),
+            run(&bodies, Metric::Paper, Integrator::Direct),
+            run(&planets, Metric::Gcrs { zonal: 2 }, Integrator::Direct),
+        ];
+        let words = encode(&lines).expect("integrated lines have a stored form");
+        let back = decode(&words).expect("encode's words read back");
+        assert_eq!(back.len(), lines.len());
+        let same = |a: &[DD], b: &[DD]| a.iter().zip(b).all(|(p, q)| p.hi == q.hi && p.lo == q.lo);
+        for (a, b) in lines.iter().zip(&back) {
+            assert_eq!(a.span(), b.span());
+            let end = a.span().1;
+            for f in [0.0, 0.137, 0.5, 0.91, 1.0] {
+                let tau = end * f;
+                let ((xa, ua), (xb, ub)) = (a.event(tau).expect("inside"), b.event(tau).expect("inside"));
+                assert!(same(&xa, &xb) && same(&ua, &ub), "event at {f} of the span");
+                assert!(same(&a.position(tau).expect("inside"), &b.position(tau).expect("inside")));
+            }
+        }
+        for cut in [words.len() / 2, words.len() - 1] {
+            assert!(decode(&words[..cut]).is_err(), "cut at {cut}");
         }
     }
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 
 from ..progress import with_progress
+from .light_args import add_light, light_from
+from .metric_args import add_metric, choice
 
 
 def register(sub) -> None:
@@ -70,6 +72,7 @@ def register(sub) -> None:
         help="perturbation case of the perturbed world lines: nominal, earth, "
         "moon, sun, moon+sun, j2, all (default all; nominal gives the XT->TX round-trip error)",
     )
+    add_metric(p)
     p.add_argument("--direction", default="paper", help="paper (XT nominal, TX perturbed) or receiver (the reverse)")
     p.add_argument("--cutoff-km", type=float, default=50.0, help="grey pixels above this Delta_d, km (default 50)")
     p.add_argument(
@@ -83,6 +86,14 @@ def register(sub) -> None:
         action="store_true",
         help="prograde constellation (a = a0 + Omega gamma tau) instead of the preset's literal retrograde formulas",
     )
+    p.add_argument(
+        "--quantity",
+        default="u-error",
+        help="u-error (default: XT and TX on the two sets of world lines) or s-error (Delta_d of a receiver that "
+        "locates itself with Minkowski light from emission coordinates made with Shapiro light, both on the "
+        "case's world lines; the same files, summary.json adds quantity, light and shapiro_bodies)",
+    )
+    add_light(p, "the default for the U-error; the S-error requires shapiro, its default")
     p.add_argument("--pdf", action="store_true", help="also write map.pdf")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print summary.json to stdout when done")
@@ -94,8 +105,25 @@ def _in_view(args) -> bool:
     return bool(args.surface or args.constellations or args.select or args.visibility)
 
 
+def _light(args):
+    """(quantity, Light) from the flags, validated before any work."""
+    from ...maps.pipeline import validate_quantity
+    from ...positioning.light import Light
+
+    light = light_from(args, shapiro_implied=args.quantity == "s-error")
+    quantity, light = validate_quantity(args.quantity, light)
+    return quantity, Light(light.model, args.shapiro_bodies)
+
+
 def _run_in_view(args) -> int:
     from ...maps.in_view import in_view_map
+
+    quantity, light = _light(args)
+    if quantity != "u-error" or not light.is_minkowski:
+        raise ValueError(
+            "--quantity s-error and --light shapiro are not available with --surface, --select, "
+            "--constellations or --visibility yet; use a sphere map with --satellites"
+        )
 
     select = args.select or "fixed"
     if args.surface is None and args.radius_km is None:
@@ -115,6 +143,7 @@ def _run_in_view(args) -> int:
         satellites=args.satellites,
         pdf=args.pdf,
         epoch=_epoch(args),
+        **choice(args).kwargs(),
     )
     positional = (
         args.nside,
@@ -172,8 +201,9 @@ def run(args) -> int:
 
     satellites = maps.parse_satellites(args.satellites)
     epoch = _epoch(args)
+    quantity, light = _light(args)
     rtol = DEFAULT_RTOL if args.rtol is None else args.rtol
-    solvers = RealSolvers(epoch=epoch, rtol=rtol, prograde=args.prograde)
+    solvers = RealSolvers(epoch=epoch, rtol=rtol, prograde=args.prograde, metric=choice(args))
     solvers = solvers.covering(args.t_hours, maps.validate_case(args.case))  # the span follows the request
     solvers.validate_t_hours(args.t_hours, args.case)  # before any work
     kwargs = dict(
@@ -183,6 +213,8 @@ def run(args) -> int:
         chunk_size=maps.CHUNK_USERS,
         solver_tag=solvers.tag(),
         epoch=None if epoch == PRESET_EPOCH_UTC else epoch,
+        quantity=quantity,
+        light=light,
     )
     positional = (
         args.nside,
