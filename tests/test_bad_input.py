@@ -939,6 +939,11 @@ CLI_ROWS = [
         r"key 'cases\[1\]': unknown value 'moon2'; allowed: nominal, earth, moon, sun, moon\+sun, j2, all",
     ),
     (
+        "sweep-unknown-metric",
+        lambda p: _sweep(p, SWEEP_OK + 'metric = "schwarzschild"\n'),
+        r"key 'metric': unknown value 'schwarzschild'; allowed: paper, gcrs",
+    ),
+    (
         "sweep-empty-grid",
         lambda p: _sweep(p, SWEEP_OK.replace("radius_km = [15000.0]", "radius_km = []")),
         r"key 'radius_km': empty list \(an empty grid\)",

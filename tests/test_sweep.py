@@ -300,3 +300,28 @@ def test_surface_sweep_with_selection_rules_equals_rps_rs_map_bit_for_bit(tmp_pa
         for name in (*VARIABLES, "n_visible", "chosen"):
             ref, got = np.load(d / f"{name}.npy"), one[name].values
             assert got.dtype == ref.dtype and got.tobytes() == ref.tobytes(), (spec.label(), name)
+
+
+def test_gcrs_metric_sweep_equals_rps_rs_map_with_metric_gcrs_bit_for_bit(tmp_path):
+    """Oracle: ``rps-rs map --metric gcrs`` of each map; the metric is recorded only when not the paper's."""
+    grid = {"t_hours": [2.0], "radius_km": [15000.0, 26000.0], "cases": ["all"], "satellites": [2, 5, 20, 23]}
+    config = parse_config({**grid, "nside": 2, "metric": "gcrs"})
+    assert config.canonical()["metric"] == "gcrs"
+    assert "metric" not in parse_config({**grid, "nside": 2}).canonical()  # old stores keep their fingerprint
+    out = tmp_path / "gcrs.zarr"
+    run_sweep(config, out, workers=0)
+    ds, back, _ = open_dataset(out)
+    assert back.metric == "gcrs"
+    paper = tmp_path / "paper.zarr"
+    run_sweep(parse_config({**grid, "nside": 2}), paper, workers=0)
+    ds_paper, _, _ = open_dataset(paper)
+    assert ds.delta_d_m.values.tobytes() != ds_paper.delta_d_m.values.tobytes()  # the metric reached the maps
+    for spec in expand(config):
+        d = tmp_path / f"map-{spec.key()}"
+        argv = spec.map_argv(config, d)
+        assert argv[argv.index("--metric") + 1] == "gcrs"
+        assert rps_main(argv) == 0
+        one = ds.sel(dict(spec.coords))
+        for name in VARIABLES:
+            ref, got = np.load(d / f"{name}.npy"), one[name].values
+            assert got.dtype == ref.dtype and got.tobytes() == ref.tobytes(), (spec.label(), name)

@@ -27,6 +27,9 @@ Keys (a contract, like the CLI flags; see ``rps-rs sweep --help`` and README.md)
     Elevation mask of surface users, degrees (default 10).
 ``nside``, ``direction``, ``cutoff_km``
     As ``rps-rs map`` (defaults 16, ``"paper"``, 50).
+``metric``
+    The metric of the perturbed world lines, as ``rps-rs map --metric``: ``"paper"`` (default)
+    or ``"gcrs"`` (zonal degree 2, no added bodies, as the flag's defaults).
 
 Every list is one axis of the grid: its values must be distinct and it must not
 be empty. Errors name the file, the key and the allowed values.
@@ -46,6 +49,7 @@ from ..maps.pipeline import CASES, DIRECTIONS, validate_cutoff_km, validate_radi
 from ..maps.users import validate_nside, validate_t_hours
 from ..positioning.in_view import RULES, validate_mask_deg
 from ..worldlines.ephemeris import PRESET_EPOCH_UTC, validate_epoch
+from ..worldlines.metric import METRICS
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -73,6 +77,7 @@ KEYS = {
     "nside": "a power of two in 1..1024",
     "direction": f"one of {', '.join(DIRECTIONS)}",
     "cutoff_km": "a positive number of km",
+    "metric": f"one of {', '.join(METRICS)} (as rps-rs map --metric)",
 }
 _SURFACE_KEYS = {"height_m": "a non-empty list of distinct heights, m", "surface": "wgs84"}
 
@@ -97,6 +102,7 @@ class SweepConfig:
     nside: int
     direction: str
     cutoff_km: float
+    metric: str = "paper"
 
     @property
     def in_view(self) -> bool:
@@ -119,8 +125,12 @@ class SweepConfig:
         return math.prod(len(v) for _, v in self.axes())
 
     def canonical(self) -> dict:
-        """The configuration as plain JSON values (lists, not tuples)."""
-        return json.loads(json.dumps(asdict(self)))
+        """The configuration as plain JSON values (lists, not tuples); the default metric is left out,
+        so stores made before the ``metric`` key existed keep their fingerprint."""
+        out = json.loads(json.dumps(asdict(self)))
+        if out["metric"] == "paper":
+            del out["metric"]
+        return out
 
     def fingerprint(self) -> str:
         """SHA-256 of :meth:`canonical` as sorted JSON: a store made from another config has another one."""
@@ -276,6 +286,7 @@ def parse_config(data: dict) -> SweepConfig:
     nside = _checked("nside", validate_nside)("nside", data.get("nside", 16))
     direction = _string("direction", DIRECTIONS)("direction", data.get("direction", "paper"))
     cutoff = _checked("cutoff_km", validate_cutoff_km)("cutoff_km", data.get("cutoff_km", 50.0))
+    metric = _string("metric", METRICS)("metric", data.get("metric", "paper"))
     config = SweepConfig(
         epochs=epochs,
         t_hours=t_hours,
@@ -289,6 +300,7 @@ def parse_config(data: dict) -> SweepConfig:
         nside=int(nside),
         direction=direction,
         cutoff_km=float(cutoff),
+        metric=metric,
     )
     if config.n_maps() > MAX_MAPS:
         raise ValueError(f"the grid holds {config.n_maps()} maps, more than {MAX_MAPS}")

@@ -47,6 +47,8 @@ class MapSpec:
             argv += ["--mask-deg", repr(config.mask_deg)]
         argv += ["--case", self.value("case"), "--nside", str(config.nside), "--direction", config.direction]
         argv += ["--cutoff-km", repr(config.cutoff_km)]
+        if config.metric != "paper":
+            argv += ["--metric", config.metric]
         if config.satellites is not None:
             argv += ["--satellites", ",".join(str(s) for s in config.satellites)]
         if self.value("select") is not None:

@@ -30,6 +30,7 @@ from ..maps import users
 from ..maps.in_view import InViewPlan, plan_in_view_map
 from ..maps.pipeline import CHUNK_USERS, position_users, validate_direction, validate_radius_km
 from ..maps.solvers import MAP_STATUS_CODES, RealSolvers
+from ..worldlines.metric import metric_choice
 from .config import SweepConfig
 from .grid import MapSpec
 
@@ -106,7 +107,9 @@ def plan_map(config: SweepConfig, spec: MapSpec):
 def _plan(config: SweepConfig, spec: MapSpec):
     epoch, t_hours, case = spec.value("epoch"), spec.value("t_hours"), spec.value("case")
     if not config.in_view:
-        solvers = RealSolvers(epoch=epoch).covering(t_hours, case)  # the span follows the request, as the CLI
+        solvers = RealSolvers(epoch=epoch, metric=metric_choice(config.metric)).covering(
+            t_hours, case
+        )  # the span follows the request, as the CLI
         solvers.validate_t_hours(t_hours, case)
         return SpherePlan(
             solvers=solvers,
@@ -135,6 +138,7 @@ def _plan(config: SweepConfig, spec: MapSpec):
         visibility_on=False,  # as `rps-rs map` without --visibility
         satellites=",".join(str(s) for s in config.satellites or ()) if fixed else None,
         epoch=epoch,
+        metric=config.metric,
     )
 
 
