@@ -358,7 +358,8 @@ class RealSolvers:
         tag = f"rps_rs real solvers rtol={self.rtol:g} prograde={self.prograde}"
         if not self.metric.is_default:
             tag += f" metric={self.metric.metric} zonal={self.metric.zonal} bodies={','.join(self.metric.bodies)}"
-        return tag
+        # the preset epoch is left out, so maps made before --epoch existed are still found complete
+        return tag if self.epoch == PRESET_EPOCH_UTC else f"{tag} epoch={self.epoch}"
 
 
 @functools.lru_cache(maxsize=32)

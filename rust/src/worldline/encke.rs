@@ -61,6 +61,16 @@ pub fn integrate(
 }
 
 impl EnckeTrajectory {
+    /// The nominal circle and the deviation's solution (`worldline::state`).
+    pub(crate) fn parts(&self) -> (&NominalWorldLine, &MixedSolution<8>) {
+        (&self.nominal, &self.dev)
+    }
+
+    /// The trajectory of `parts` again.
+    pub(crate) fn from_parts(nominal: NominalWorldLine, dev: MixedSolution<8>) -> EnckeTrajectory {
+        EnckeTrajectory { nominal, dev }
+    }
+
     pub fn span(&self) -> (DD, DD) {
         let t = self.dev.step_times();
         (t[0], t[t.len() - 1])

@@ -12,7 +12,7 @@ use crate::constants::{deg, gm_m, GM_EARTH_M3_S2};
 use crate::dd::fma_path::{fma_dispatch, mul_dd_g};
 use crate::dd::DD;
 use crate::spacetime::Vec4;
-use crate::worldline::{EvalError, WorldLine};
+use crate::worldline::{EvalError, Stored, WorldLine};
 
 /// One circular orbit, fully specified.
 #[derive(Clone, Copy, Debug)]
@@ -155,6 +155,10 @@ impl NominalWorldLine {
 impl WorldLine for NominalWorldLine {
     fn as_nominal(&self) -> Option<&NominalWorldLine> {
         Some(self)
+    }
+
+    fn stored(&self) -> Option<Stored<'_>> {
+        Some(Stored::Nominal(&self.orbit))
     }
 
     fn span(&self) -> (DD, DD) {

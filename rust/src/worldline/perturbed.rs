@@ -23,7 +23,7 @@ use crate::worldline::encke::{self, EnckeTrajectory};
 use crate::worldline::guess_table::GuessTable;
 use crate::worldline::nominal::{CircularOrbit, NominalWorldLine};
 use crate::worldline::positions_table::SatPositions;
-use crate::worldline::{check_span, EvalError, WorldLine};
+use crate::worldline::{check_span, EvalError, Stored, WorldLine};
 use std::sync::{Arc, OnceLock};
 use std::time::Instant;
 
@@ -140,7 +140,7 @@ pub fn bodies_t_end_m(orbits: &[CircularOrbit], periods: f64) -> DD {
 }
 
 /// A satellite's integrated trajectory.
-enum Trajectory {
+pub(crate) enum Trajectory {
     /// The full state (t, x, y, z, u0, u1, u2, u3) with its dense output,
     /// in the frame where the Earth started at rest at the origin (paper)
     /// or geocentric (GCRS).
@@ -162,8 +162,8 @@ pub struct PerturbedWorldLine {
 }
 
 impl PerturbedWorldLine {
-    /// The world line of an integrated satellite.
-    fn new(traj: Trajectory, bodies: Arc<BodiesSolution>) -> PerturbedWorldLine {
+    /// The world line of an integrated satellite (its tables are built on first use).
+    pub(crate) fn new(traj: Trajectory, bodies: Arc<BodiesSolution>) -> PerturbedWorldLine {
         PerturbedWorldLine { traj, bodies, guess: OnceLock::new(), positions: OnceLock::new() }
     }
 
@@ -200,6 +200,16 @@ impl PerturbedWorldLine {
             Trajectory::Direct(sat) => (0..=sat.steps()).map(|i| sat.step_time(i)).collect(),
             Trajectory::Encke(e) => e.step_times().to_vec(),
         }
+    }
+
+    /// The integrated trajectory (direct or Encke), for `state`.
+    pub(crate) fn trajectory(&self) -> &Trajectory {
+        &self.traj
+    }
+
+    /// The bodies this satellite was integrated against (shared by a set).
+    pub fn bodies(&self) -> &Arc<BodiesSolution> {
+        &self.bodies
     }
 
     /// Raw satellite state (t, x, y, z, u0, u1, u2, u3) at tau (not geocentric
@@ -251,6 +261,10 @@ impl WorldLine for PerturbedWorldLine {
             Trajectory::Direct(sat) => sat.t_span(),
             Trajectory::Encke(e) => e.span(),
         }
+    }
+
+    fn stored(&self) -> Option<Stored<'_>> {
+        Some(Stored::Perturbed(self))
     }
 
     fn event(&self, tau: DD) -> Result<(Vec4, Vec4), EvalError> {

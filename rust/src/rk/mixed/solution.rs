@@ -5,6 +5,9 @@ use crate::dd::DD;
 use crate::rk::verner98_tableau::DEGREE;
 use crate::rk::{step_containing, RkError, RkStats};
 
+/// What `MixedSolution::parts` returns: times, step states, coefficient rows, counters.
+pub(crate) type MixedParts<'a, const N: usize> = (&'a [DD], &'a [[DD; N]], &'a [[f64; N]], RkStats);
+
 /// Accepted steps and their dense output; immutable once built.
 #[derive(Clone, Debug)]
 pub struct MixedSolution<const N: usize> {
@@ -28,6 +31,29 @@ impl<const N: usize> MixedSolution<N> {
 
     pub(super) fn coeff_buffer(&mut self) -> &mut Vec<[f64; N]> {
         &mut self.coeffs
+    }
+
+    /// Times, step states, coefficients and counters: what `from_parts`
+    /// needs to rebuild the same solution (`worldline::state`).
+    pub(crate) fn parts(&self) -> MixedParts<'_, N> {
+        (&self.times, &self.states, &self.coeffs, self.stats)
+    }
+
+    /// A solution from `parts` again; None unless the lengths agree (at
+    /// least one time, a state per time, DEGREE coefficient rows per step)
+    /// and the times increase.
+    pub(crate) fn from_parts(
+        times: Vec<DD>,
+        states: Vec<[DD; N]>,
+        coeffs: Vec<[f64; N]>,
+        stats: RkStats,
+    ) -> Option<Self> {
+        let steps = times.len().checked_sub(1)?;
+        let increasing = times.windows(2).all(|w| w[0] < w[1]);
+        if states.len() != times.len() || coeffs.len() != steps * DEGREE || !increasing {
+            return None;
+        }
+        Some(MixedSolution { times, states, coeffs, stats })
     }
 
     /// The accepted step end points t_0 < ... < t_n (t_0 first, t_n = t_end).
