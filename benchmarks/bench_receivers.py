@@ -26,7 +26,6 @@ table (quantity, ours, peer, ratio, target, met).
 from __future__ import annotations
 
 import argparse
-import platform
 import subprocess
 import time
 
@@ -38,19 +37,13 @@ from rps_rs.positioning.in_view import position_in_view
 from rps_rs.receivers.timescales import utc_after
 from rps_rs.receivers.visibility import elevation_screen
 
+try:  # as part of the package (python -m benchmarks) or as a script
+    from .timing import cpu_model
+except ImportError:
+    from timing import cpu_model  # type: ignore[no-redef]
+
 EPOCH = "2018-12-13T17:00:00"
 FIXED = "galileo-fs:A1,galileo-fs:B3,gps-sps:C1,gps-sps:E2"
-
-
-def _cpu() -> str:
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor()
 
 
 def measure(
@@ -132,7 +125,7 @@ def main() -> int:
     best, cpu, npix, n_vis = measure(args.nside, args.repeats, args.threads)
     fixed, fixed_cpu = best[FIXED_JOB], cpu[FIXED_JOB]
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
-    print(f"commit {commit}; CPU {_cpu()}; Nside {args.nside} ({npix} users); best of {args.repeats}")
+    print(f"commit {commit}; CPU {cpu_model()}; Nside {args.nside} ({npix} users); best of {args.repeats}")
     print(f"in view per user: min {n_vis.min()}, median {int(np.median(n_vis))}, max {n_vis.max()}")
     head = ("wall s", "us/user", "x fixed", "CPU s", "us/user", "x fixed", "target", "met")
     print(f"{'quantity':34s} " + " ".join(f"{h:>8s}" for h in head))

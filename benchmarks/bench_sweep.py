@@ -26,7 +26,6 @@ import argparse
 import contextlib
 import io
 import logging
-import platform
 import shutil
 import subprocess
 import tempfile
@@ -37,6 +36,11 @@ from rps_rs.cli.app import main as rps_main
 from rps_rs.sweep.config import parse_config
 from rps_rs.sweep.grid import expand
 from rps_rs.sweep.runner import run_sweep
+
+try:  # as part of the package (python -m benchmarks) or as a script
+    from .timing import cpu_model
+except ImportError:
+    from timing import cpu_model  # type: ignore[no-redef]
 
 WORKERS = 2
 
@@ -50,17 +54,6 @@ def grid(quick: bool) -> dict:
         "satellites": [2, 5, 20, 23],
         "nside": 16 if quick else 32,
     }
-
-
-def _cpu() -> str:
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor()
 
 
 def _compute_s(client, since: float) -> float:
@@ -173,7 +166,7 @@ def main() -> int:
     args = p.parse_args()
     m = measure(quick=args.quick, repeats=args.repeats)
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
-    print(f"commit {commit}; CPU {_cpu()}; {m['n_maps']} maps Nside {m['nside']}; best of {args.repeats}")
+    print(f"commit {commit}; CPU {cpu_model()}; {m['n_maps']} maps Nside {m['nside']}; best of {args.repeats}")
     print(f"LocalCluster start-up ({WORKERS} workers): {m['startup_s']:.2f} s (not in the times below)")
     print(f"ours (2 workers): {m['ours_s']:.2f} s; peer (serial, one process): {m['peer_s']:.2f} s")
     print(f"ratio ours/peer: {m['ours_s'] / m['peer_s']:.3f} (target <= 0.6)")

@@ -15,13 +15,12 @@ import argparse
 import importlib
 import os
 import pkgutil
-import platform
-import re
 import subprocess
 import sys
 import time
 
 from .table import markdown
+from .timing import cpu_model
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -30,16 +29,6 @@ def module_names() -> list[str]:
     """The benchmark modules of this package, by name."""
     here = os.path.dirname(os.path.abspath(__file__))
     return sorted(m.name for m in pkgutil.iter_modules([here]) if m.name.startswith("bench_"))
-
-
-def cpu_model() -> str:
-    """The CPU's model name (Linux), else what the platform module knows."""
-    try:
-        with open("/proc/cpuinfo") as f:
-            found = re.search(r"^model name\s*:\s*(.+)$", f.read(), re.MULTILINE)
-    except OSError:
-        found = None
-    return found.group(1).strip() if found else (platform.processor() or platform.machine())
 
 
 def commit() -> str:

@@ -6,6 +6,8 @@ is only ever a ratio of ours and the peer timed turn about in one run.
 
 from __future__ import annotations
 
+import platform
+import re
 import time
 from typing import Callable
 
@@ -37,3 +39,13 @@ def speedup_row(quantity: str, ours_s: float, peer_s: float, per: float, unit: s
     ratio = peer_s / ours_s
     ours, peer = f"{ours_s / per * scale:.3g} {unit}", f"{peer_s / per * scale:.3g} {unit}"
     return row(f"{quantity} (peer/ours)", ours, peer, ratio, f"≥ {target:g}×", ratio >= target)
+
+
+def cpu_model() -> str:
+    """The CPU's model name (Linux), else what the platform module knows."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            found = re.search(r"^model name\s*:\s*(.+)$", f.read(), re.MULTILINE)
+    except OSError:
+        found = None
+    return found.group(1).strip() if found else (platform.processor() or platform.machine())
