@@ -46,6 +46,16 @@ GRID = {
     "satellites": [2, 5, 20, 23],
     "nside": 4,
 }
+SURFACE_GRID = {
+    "epochs": ["2024-03-20T00:00:00"],
+    "t_hours": [0.5],
+    "surfaces": {"height_m": [0.0, 1000.0]},
+    "cases": ["nominal"],
+    "constellations": ["galileo-fs,gps-sps"],
+    "select": ["max-j", "min-gdop"],
+    "mask_deg": 5.0,
+    "nside": 2,
+}
 VARIABLES = ("delta_d_m", "delta_t_m", "jacobian", "tetra_volume", "status")
 
 
@@ -277,17 +287,7 @@ def test_animate_and_sweep_summary_read_the_store(tmp_path, serial_store):
 
 
 def test_surface_sweep_with_selection_rules_equals_rps_rs_map_bit_for_bit(tmp_path):
-    grid = {
-        "epochs": ["2024-03-20T00:00:00"],
-        "t_hours": [0.5],
-        "surfaces": {"height_m": [0.0, 1000.0]},
-        "cases": ["nominal"],
-        "constellations": ["galileo-fs,gps-sps"],
-        "select": ["max-j", "min-gdop"],
-        "mask_deg": 5.0,
-        "nside": 2,
-    }
-    config = parse_config(grid)
+    config = parse_config(SURFACE_GRID)
     out = tmp_path / "surface.zarr"
     run_sweep(config, out, workers=0)
     ds, _, _ = open_dataset(out)
@@ -325,3 +325,35 @@ def test_gcrs_metric_sweep_equals_rps_rs_map_with_metric_gcrs_bit_for_bit(tmp_pa
         for name in VARIABLES:
             ref, got = np.load(d / f"{name}.npy"), one[name].values
             assert got.dtype == ref.dtype and got.tobytes() == ref.tobytes(), (spec.label(), name)
+
+
+@pytest.mark.parametrize("grid", [GRID, SURFACE_GRID], ids=["sphere", "surface-select"])
+def test_chunks_written_by_the_store_are_the_bytes_zarr_setitem_writes_and_read_as_zarr_reads(tmp_path, grid):
+    """Oracle: zarr itself (``Array.__setitem__`` into a twin store, ``Array.__getitem__`` of ours)."""
+    import zarr
+
+    from rps_rs.sweep.store import _variables, prepare_store
+
+    config = parse_config(grid)
+    ours = prepare_store(tmp_path / "ours.zarr", config)
+    twin = zarr.open_group(str(prepare_store(tmp_path / "zarr.zarr", config).path), mode="r+")
+    assert ours._chunk_files() is not None, "the direct chunk path is not used with this zarr"
+    rng = np.random.default_rng(14)
+    for spec in expand(config)[:3]:
+        arrays = {}
+        for name, dtype in _variables(config).items():
+            shape = twin[name].shape[len(spec.index) :]
+            values = rng.normal(size=shape) if np.dtype(dtype).kind == "f" else rng.integers(0, 40, size=shape)
+            if np.dtype(dtype).kind == "f":
+                values[rng.random(shape) < 0.2] = np.nan
+            arrays[name] = values.astype(dtype)
+            twin[name][spec.index] = arrays[name]
+        ours.write_map(spec, arrays)
+        assert ours.is_verified(spec)
+        back = zarr.open_group(str(ours.path), mode="r")
+        for name, values in arrays.items():
+            f = ours._chunk_files()[name]
+            chunk = (*spec.index, *(0,) * (len(f.shape) - len(spec.index)))
+            rel = f.path(chunk).relative_to(ours.path)
+            assert (ours.path / rel).read_bytes() == (tmp_path / "zarr.zarr" / rel).read_bytes(), (spec.key(), name)
+            assert back[name][spec.index].tobytes() == values.tobytes()

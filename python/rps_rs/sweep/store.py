@@ -37,6 +37,7 @@ import numpy as np
 from ..errors import OutputError
 from ..io import outputs
 from ..io.provenance import git_commit, software_versions
+from .chunks import chunk_files
 from .config import SweepConfig
 from .grid import MapSpec
 from .worker import IN_VIEW_VARIABLES, VARIABLES
@@ -221,12 +222,23 @@ def _config_table(canonical: Mapping) -> dict:
 
 
 class SweepStore:
-    """An existing sweep store: write one map's chunks, verify and mark them, list the verified maps."""
+    """An existing sweep store: write one map's chunks, verify and mark them, list the verified maps.
+
+    Picklable (its path and config; the zarr handles are opened again where it is used), so a Dask
+    worker that sees the store's directory writes its maps itself.
+    """
 
     def __init__(self, path: Path, config: SweepConfig):
         self.path = Path(path)
         self.config = config
         self._group: Any = None
+        self._files: Any = None
+
+    def __getstate__(self) -> dict:
+        return {"path": self.path, "config": self.config}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__init__(state["path"], state["config"])  # type: ignore[misc]
 
     def _arrays(self):
         import zarr
@@ -235,30 +247,56 @@ class SweepStore:
             self._group = zarr.open_group(str(self.path), mode="r+")
         return self._group
 
+    def _chunk_files(self) -> dict | None:
+        """The variables' :class:`~rps_rs.sweep.chunks.ChunkFile` (None: zarr's item access is used)."""
+        if self._files is None:
+            self._files = chunk_files(self._arrays(), _variables(self.config)) or {}
+        return self._files or None
+
     def _marker(self, spec: MapSpec) -> Path:
         return self.path / MARKERS / f"{spec.key()}.json"
 
-    def write_map(self, spec: MapSpec, arrays: Mapping) -> None:
-        """Write one map's chunks, read them back, and only then its marker (atomically).
+    def _put(self, spec: MapSpec, name: str, values: np.ndarray) -> None:
+        files = self._chunk_files()
+        if files is None:
+            self._arrays()[name][spec.index] = values
+        else:
+            f = files[name]
+            f.write((*spec.index, *(0,) * (len(f.shape) - len(spec.index))), values)
+
+    def _get(self, spec: MapSpec, name: str) -> np.ndarray:
+        files = self._chunk_files()
+        if files is None:
+            return np.asarray(self._arrays()[name][spec.index])
+        f = files[name]
+        chunk = (*spec.index, *(0,) * (len(f.shape) - len(spec.index)))
+        return f.read(chunk).reshape(f.shape[len(spec.index) :])
+
+    def write_map(self, spec: MapSpec, arrays: Mapping) -> dict:
+        """Write one map's chunks whole, read them back, and only then its marker (atomically).
+
+        Returns
+        -------
+        dict
+            The marker written (index, coords and the SHA-256 of each variable): a small result.
 
         Raises
         ------
         rps_rs.OutputError
             If the bytes read back differ from those written (the marker is not written).
         """
-        group = self._arrays()
         names = _variables(self.config)
         digests = {}
         for name, dtype in names.items():
             values = np.asarray(arrays[name], dtype=dtype)
-            group[name][spec.index] = values
+            self._put(spec, name, values)
             digests[name] = digest(values)
         for name in names:
-            back = np.asarray(group[name][spec.index])
-            if digest(back) != digests[name]:
+            if digest(self._get(spec, name)) != digests[name]:
                 raise OutputError(f"store {str(self.path)!r}: map {spec.label()} {name} read back differs")
         marker = {"index": list(spec.index), "coords": [list(c) for c in spec.coords], "sha256": digests}
         outputs.write_json_atomic(self._marker(spec), marker)
+        return marker
 
     def is_verified(self, spec: MapSpec) -> bool:
         """True if the map's marker exists and its stored bytes hash to the marker's digests."""
@@ -266,13 +304,12 @@ class SweepStore:
             marker = json.loads(self._marker(spec).read_text())
         except (OSError, ValueError):
             return False
-        group = self._arrays()
         stored = marker.get("sha256", {})
         if set(stored) != set(_variables(self.config)) or marker.get("index") != list(spec.index):
             return False
         try:
-            return all(digest(np.asarray(group[n][spec.index])) == stored[n] for n in stored)
-        except Exception:  # a damaged chunk may not even decode (zarr and its codecs raise many kinds)
+            return all(digest(self._get(spec, n)) == stored[n] for n in stored)
+        except Exception:  # a damaged or missing chunk may not even decode (zarr and its codecs raise many kinds)
             return False
 
     def verified_done(self, specs) -> set:
