@@ -357,3 +357,47 @@ def test_chunks_written_by_the_store_are_the_bytes_zarr_setitem_writes_and_read_
             rel = f.path(chunk).relative_to(ours.path)
             assert (ours.path / rel).read_bytes() == (tmp_path / "zarr.zarr" / rel).read_bytes(), (spec.key(), name)
             assert back[name][spec.index].tobytes() == values.tobytes()
+
+
+def test_map_task_writes_and_marks_on_a_worker_that_sees_the_run_else_returns_the_arrays(
+    tmp_path, serial_store, config
+):
+    """Oracle: the serial store's chunk and marker bytes; a worker that cannot see the run writes nothing."""
+    from rps_rs.errors import OutputError
+    from rps_rs.sweep.store import prepare_store
+    from rps_rs.sweep.task import map_task
+
+    store = prepare_store(tmp_path / "task.zarr", config)
+    spec = expand(config)[4]
+    empty = tree(store.path)
+    unseen = map_task(config, spec, None, str(store.path), "0123456789abcdef")  # no such run in this store
+    assert set(unseen) == {"arrays", "compute_s", "write_s"} and tree(store.path) == empty
+    token = store.begin_run()
+    result = map_task(config, spec, None, str(store.path), token)
+    assert set(result) == {"marker", "compute_s", "write_s"}  # a small result: no arrays back to the driver
+    store.end_run(token)
+    ours, serial = tree(store.path), tree(serial_store)
+    written = {k for k in ours if ours[k] != empty.get(k)}
+    assert written and all(ours[k] == serial[k] for k in written)
+    assert f"{MARKERS}/{spec.key()}.json" in written
+    ds, _, _ = open_dataset(serial_store)
+    for name in VARIABLES:  # the arrays returned are the map's, as the serial run stored them
+        assert unseen["arrays"][name].tobytes() == ds.sel(dict(spec.coords))[name].values.tobytes()
+    with pytest.raises(OutputError, match="the run ended before map"):
+        store.write_map(expand(config)[5], unseen["arrays"], run=token)
+    assert not (store.path / MARKERS / f"{expand(config)[5].key()}.json").exists()
+
+
+def test_workers_that_do_not_see_the_store_send_their_maps_to_the_driver_which_writes_the_serial_store(
+    tmp_path, serial_store, config, monkeypatch
+):
+    """Oracle: the serial store, bit for bit, with every map written by the driver (threads, so patchable)."""
+    from distributed import LocalCluster
+
+    from rps_rs.sweep.store import SweepStore
+
+    monkeypatch.setattr(SweepStore, "in_run", lambda self, token: False)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=False, protocol="tcp", dashboard_address=None) as c:
+        run = run_sweep(config, tmp_path / "driver.zarr", scheduler=c.scheduler_address)
+    assert run.n_computed == config.n_maps() and run.compute_s > 0 and run.write_s > 0
+    assert_same_store(tmp_path / "driver.zarr", serial_store)

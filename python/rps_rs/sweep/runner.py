@@ -5,11 +5,15 @@ scheduler (or starts a :class:`distributed.LocalCluster` of worker processes),
 then creates or reopens the store and submits the maps that are not yet done
 and verified. The world lines of each key are one task
 (:func:`rps_rs.sweep.worker.worldlines_of`), integrated once and shipped to
-the workers whose maps need them; workers compute the maps
-(:func:`rps_rs.sweep.worker.compute_map`); this process alone writes the
-store, one map at a time, marker last. Dask retries a
-map whose worker died (``retries``); a map counts only once its marker
-verifies, so Ctrl-C or a killed process leaves a store that a rerun completes.
+the workers whose maps need them; each map is one task
+(:func:`rps_rs.sweep.task.map_task`) that computes it and, on a worker that
+sees the store (its machine or a shared file system), writes its chunks,
+reads them back, verifies them and writes the marker last, returning only
+the marker; a worker that does not see the store returns the arrays and this
+process writes them. The store and its metadata are created here before any
+task. Dask retries a map whose worker died (``retries``); a map counts only
+once its marker verifies, so Ctrl-C or a killed process leaves a store that a
+rerun completes.
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ from ..io import outputs
 from .config import SweepConfig
 from .grid import expand
 from .store import prepare_store
+from .task import map_task
 from .worker import compute_map, plan_map, worldlines_of
 
 __all__ = ["SweepRun", "run_sweep", "check_target", "validate_scheduler", "CONNECT_TIMEOUT_S", "RETRIES"]
@@ -58,6 +63,10 @@ class SweepRun:
         The Dask dashboard's address, when there was one.
     wall_s : float
         Wall time of the run, s.
+    compute_s : float
+        Seconds spent computing this run's maps, summed over the maps (world lines not included).
+    write_s : float
+        Seconds spent writing, reading back, verifying and marking them, summed over the maps.
     """
 
     path: Path
@@ -67,6 +76,8 @@ class SweepRun:
     n_worldline_sets: int
     dashboard: Optional[str]
     wall_s: float
+    compute_s: float = 0.0
+    write_s: float = 0.0
 
 
 def validate_scheduler(address: str) -> str:
@@ -204,6 +215,7 @@ def run_sweep(
     specs = expand(config)
     plans = {spec.key(): plan_map(config, spec) for spec in specs}  # every map validated before any work
     check_target(out)
+    times = [0.0, 0.0]  # compute, write (s, summed over maps)
     client, cluster = (
         (None, None) if n_workers == 0 and scheduler is None else _connect(scheduler, n_workers, connect_timeout_s)
     )
@@ -219,21 +231,36 @@ def run_sweep(
         n_sets = len({plans[s.key()].worldlines_key() for s in pending})
         if client is None:
             for i, spec in enumerate(pending, 1):
-                store.write_map(spec, compute_map(config, spec))
+                t = time.perf_counter()
+                arrays = compute_map(config, spec)
+                t_written = time.perf_counter()
+                store.write_map(spec, arrays)
+                times[0] += t_written - t
+                times[1] += time.perf_counter() - t_written
                 if on_progress is not None:
                     on_progress(i, len(pending))
         else:
-            _distributed(client, config, store, [(s, plans[s.key()]) for s in pending], on_progress)
+            times[:] = _distributed(client, config, store, [(s, plans[s.key()]) for s in pending], on_progress)
     finally:
         if client is not None:
             client.close()
         if cluster is not None:
             cluster.close()
     n_skipped = len(specs) - len(pending)
-    return SweepRun(store.path, len(specs), len(pending), n_skipped, n_sets, dashboard, time.perf_counter() - t0)
+    wall_s = time.perf_counter() - t0
+    return SweepRun(store.path, len(specs), len(pending), n_skipped, n_sets, dashboard, wall_s, *times)
 
 
-def _distributed(client, config: SweepConfig, store, pending, on_progress) -> None:
+def _distributed(client, config: SweepConfig, store, pending, on_progress) -> list:
+    """Run the pending maps on the cluster; [compute_s, write_s] summed over them."""
+    token = store.begin_run()
+    try:
+        return _submit_all(client, config, store, token, pending, on_progress)
+    finally:
+        store.end_run(token)
+
+
+def _submit_all(client, config: SweepConfig, store, token: str, pending, on_progress) -> list:
     from distributed import as_completed
 
     shared = client.scatter(config, broadcast=True)  # one copy per worker, not one per map
@@ -257,10 +284,12 @@ def _distributed(client, config: SweepConfig, store, pending, on_progress) -> No
     def submit(spec, plan, priority: int, attempt: int):
         wl_key = plan.worldlines_key()
         f = client.submit(
-            compute_map,
+            map_task,
             shared,
             spec,
             lines_future(wl_key, plan),
+            str(store.path),
+            token,
             key=f"{prefix}-map-{spec.key()}-{attempt}",
             pure=False,
             retries=RETRIES,
@@ -274,17 +303,23 @@ def _distributed(client, config: SweepConfig, store, pending, on_progress) -> No
         submit(spec, plan, -i, 0)
         lines[plan.worldlines_key()][1] += 1
     done = 0
+    times = [0.0, 0.0]
     try:
         results = as_completed(list(futures), with_results=True)
-        for future, arrays in results:
+        for future, result in results:
             spec, plan, priority, attempt = by_key.pop(future.key)
-            if isinstance(arrays, BaseException):
+            if isinstance(result, BaseException):
                 # cancelled by the scheduler (e.g. its world lines were lost with a worker): submit again
                 if attempt >= RETRIES:
-                    raise ClusterError(f"map {spec.label()} failed {attempt + 1} times on the cluster: {arrays!r}")
+                    raise ClusterError(f"map {spec.label()} failed {attempt + 1} times on the cluster: {result!r}")
                 results.add(submit(spec, plan, priority, attempt + 1))
                 continue
-            store.write_map(spec, arrays)
+            times[0] += result["compute_s"]
+            times[1] += result["write_s"]
+            if "arrays" in result:  # a worker that does not see the store: written here
+                t = time.perf_counter()
+                store.write_map(spec, result["arrays"])
+                times[1] += time.perf_counter() - t
             future.release()
             done += 1
             entry = lines[plan.worldlines_key()]
@@ -295,3 +330,4 @@ def _distributed(client, config: SweepConfig, store, pending, on_progress) -> No
                 on_progress(done, len(pending))
     finally:
         client.cancel(futures + [e[0] for e in lines.values() if e[0] is not None])
+    return times

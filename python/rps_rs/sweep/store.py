@@ -26,6 +26,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import secrets
 import shutil
 import tempfile
 import warnings
@@ -49,6 +50,7 @@ MARKERS = "rps-sweep-done"
 _CONFIG_ATTR = "rps_sweep_config"
 _FINGERPRINT_ATTR = "rps_sweep_fingerprint"
 _SLOTS = 4
+_RUN_PREFIX = ".run-"
 
 
 def digest(values: np.ndarray) -> str:
@@ -222,23 +224,13 @@ def _config_table(canonical: Mapping) -> dict:
 
 
 class SweepStore:
-    """An existing sweep store: write one map's chunks, verify and mark them, list the verified maps.
-
-    Picklable (its path and config; the zarr handles are opened again where it is used), so a Dask
-    worker that sees the store's directory writes its maps itself.
-    """
+    """An existing sweep store: write one map's chunks, verify and mark them, list the verified maps."""
 
     def __init__(self, path: Path, config: SweepConfig):
         self.path = Path(path)
         self.config = config
         self._group: Any = None
         self._files: Any = None
-
-    def __getstate__(self) -> dict:
-        return {"path": self.path, "config": self.config}
-
-    def __setstate__(self, state: dict) -> None:
-        self.__init__(state["path"], state["config"])  # type: ignore[misc]
 
     def _arrays(self):
         import zarr
@@ -272,8 +264,33 @@ class SweepStore:
         chunk = (*spec.index, *(0,) * (len(f.shape) - len(spec.index)))
         return f.read(chunk).reshape(f.shape[len(spec.index) :])
 
-    def write_map(self, spec: MapSpec, arrays: Mapping) -> dict:
+    def begin_run(self) -> str:
+        """Mark the store as in use by a run: a token file ``rps-sweep-done/.run-<token>``; returns the token.
+
+        A worker writes into the store only while it sees this file (:meth:`in_run`): so a worker on
+        another machine, or one still busy after the run ended (or after ``--overwrite`` replaced the
+        store), never writes a chunk or marker there.
+        """
+        token = secrets.token_hex(8)
+        self._run_file(token).touch(exist_ok=False)
+        return token
+
+    def end_run(self, token: str) -> None:
+        """Remove the run's token file (the store's files are then exactly a serial run's)."""
+        self._run_file(token).unlink(missing_ok=True)
+
+    def in_run(self, token: str) -> bool:
+        """True if this process sees the token file of the run ``token`` in the store."""
+        return self._run_file(token).is_file()
+
+    def _run_file(self, token: str) -> Path:
+        return self.path / MARKERS / f"{_RUN_PREFIX}{token}"
+
+    def write_map(self, spec: MapSpec, arrays: Mapping, *, run: str | None = None) -> dict:
         """Write one map's chunks whole, read them back, and only then its marker (atomically).
+
+        ``run``: the token of the run this write belongs to (a worker's write); it is checked again
+        before the marker, and no marker is written once the run has ended.
 
         Returns
         -------
@@ -283,7 +300,8 @@ class SweepStore:
         Raises
         ------
         rps_rs.OutputError
-            If the bytes read back differ from those written (the marker is not written).
+            If the bytes read back differ from those written, or the run ``run`` has ended (the marker
+            is not written).
         """
         names = _variables(self.config)
         digests = {}
@@ -295,6 +313,8 @@ class SweepStore:
             if digest(self._get(spec, name)) != digests[name]:
                 raise OutputError(f"store {str(self.path)!r}: map {spec.label()} {name} read back differs")
         marker = {"index": list(spec.index), "coords": [list(c) for c in spec.coords], "sha256": digests}
+        if run is not None and not self.in_run(run):
+            raise OutputError(f"store {str(self.path)!r}: the run ended before map {spec.label()} was marked")
         outputs.write_json_atomic(self._marker(spec), marker)
         return marker
 
