@@ -27,10 +27,37 @@ from typing import Any, Optional
 
 import numpy as np
 
-__all__ = ["ChunkFile", "chunk_files"]
+__all__ = ["ChunkFile", "chunk_files", "write_whole", "PARTIAL"]
 
-#: Suffix of the temporary file a chunk is written to before its rename (one name per chunk, see ``write``).
+#: Suffix of the temporary file beside a file that :func:`write_whole` writes before its rename.
 PARTIAL = ".rps-partial"
+
+
+def write_whole(path: Path, data: bytes, *, durable: bool = False) -> None:
+    """Write ``data`` to ``path`` through ``.<name>.rps-partial`` renamed over it (atomic).
+
+    The temporary name is fixed per file (not random, unlike :func:`rps_rs.io.outputs.write_atomic`):
+    a map whose writer was killed mid-write is rerun by Dask and its rerun writes and renames the
+    same temporary, so no stray file outlives the sweep. ``durable``: fsync the file before the
+    rename and the directory after it.
+    """
+    tmp = path.with_name(f".{path.name}{PARTIAL}")
+    try:
+        with open(tmp, "wb") as f:
+            f.write(data)
+            if durable:
+                f.flush()
+                os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    if durable and hasattr(os, "O_DIRECTORY"):
+        fd = os.open(path.parent, os.O_RDONLY | os.O_DIRECTORY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
 
 
 class ChunkFile:
@@ -71,22 +98,10 @@ class ChunkFile:
         return np.asarray(self._array_bytes._decode_sync(buf, self._spec).as_numpy_array()).reshape(self.shape)
 
     def write(self, chunk: tuple, values: np.ndarray) -> None:
-        """Write one whole chunk: its bytes to ``<chunk>.rps-partial``, then renamed over the chunk.
-
-        The temporary name is fixed per chunk, so a rerun of a map whose writer was killed reuses and
-        renames it, and no stray file outlives the sweep. A chunk cut short is caught by the read-back.
-        """
+        """Write one whole chunk (:func:`write_whole`; a chunk cut short is caught by the read-back)."""
         target = self.path(chunk)
-        tmp = target.with_name(target.name + PARTIAL)
-        data = self.encode(values)
         target.parent.mkdir(parents=True, exist_ok=True)
-        try:
-            with open(tmp, "wb") as f:
-                f.write(data)
-            os.replace(tmp, target)
-        except BaseException:
-            tmp.unlink(missing_ok=True)
-            raise
+        write_whole(target, self.encode(values))
 
     def read(self, chunk: tuple) -> np.ndarray:
         """The chunk's values as stored (FileNotFoundError if it was never written)."""

@@ -36,9 +36,8 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..errors import OutputError
-from ..io import outputs
 from ..io.provenance import git_commit, software_versions
-from .chunks import chunk_files
+from .chunks import chunk_files, write_whole
 from .config import SweepConfig
 from .grid import MapSpec
 from .worker import IN_VIEW_VARIABLES, VARIABLES
@@ -315,7 +314,8 @@ class SweepStore:
         marker = {"index": list(spec.index), "coords": [list(c) for c in spec.coords], "sha256": digests}
         if run is not None and not self.in_run(run):
             raise OutputError(f"store {str(self.path)!r}: the run ended before map {spec.label()} was marked")
-        outputs.write_json_atomic(self._marker(spec), marker)
+        # same bytes as rps_rs.io.outputs.write_json_atomic, through a temporary named after the marker
+        write_whole(self._marker(spec), (json.dumps(marker, indent=2, allow_nan=False) + "\n").encode(), durable=True)
         return marker
 
     def is_verified(self, spec: MapSpec) -> bool:
