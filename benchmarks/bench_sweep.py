@@ -5,17 +5,35 @@ Grid: 2 epochs x 6 user times (1..6 h) x 2 radii (15 000, 26 000 km) x 2 cases
 
 * ours: ``run_sweep`` on a LocalCluster of 2 worker processes (1 thread each,
   RAYON_NUM_THREADS = 1), started beforehand (its start-up is printed apart);
-* peer: ``run_sweep(workers=0)``: the same maps computed and written one after
-  the other in this process (the Rust kernels use every core here);
-* second peer: the same maps as 48 ``rps-rs map`` commands run one after the
-  other in this process (``rps_rs.cli.app.main``; each also writes its FITS
-  file, PNG image and summary, as a user without ``sweep`` would);
+  each worker computes its maps and writes, reads back, verifies and marks
+  them in the store itself;
+* peer (the issue's): ``run_sweep(workers=0)``: the same maps computed and
+  written one after the other in this process, the Rust kernels on every core
+  (rayon's pool of this process: on 2 cores the 2 workers can only win the
+  single-threaded Python share of a map);
+* peer at 1 thread: the same serial run in a subprocess started with
+  RAYON_NUM_THREADS = 1 (rayon's pool cannot be resized once built), timed
+  there after a warm-up run: the same core count per map as one worker;
+* peer of a user without ``sweep``: the same maps as 48 ``rps-rs map``
+  commands run one after the other in this process (``rps_rs.cli.app.main``;
+  each also writes its FITS file, PNG image and summary);
 
-each into a fresh store, alternated, best of ``--repeats``. The overhead per
-map is the share of the workers' time not spent computing maps (scheduling,
-transfer, waiting for the writer): (2 T_ours - C) / C, with C the compute time
-the scheduler's task stream recorded. Targets of the issue: ours <= 0.6x the
-peer; overhead <= 10 % for maps of >= 12 288 users.
+each into a fresh store, alternated, best of ``--repeats``.
+
+Overhead per map: the share of the workers' time that is not computing,
+
+    overhead = (W * T_ours - C) / C,    C = C_maps + C_lines,
+
+with W = 2 workers, T_ours the sweep's wall time, C_maps the seconds the map
+tasks spent computing their maps (``SweepRun.compute_s``: measured inside
+each task around ``compute_map``, so the chunks' writing, read-back, hashing
+and marker are not in it) and C_lines the world-line tasks' compute time
+(the scheduler's task stream). So everything else a worker spends counts as
+overhead: writing and verifying its maps, scheduling, transfers (config,
+world lines, results), waiting (for the world lines, for the last map), and
+the run's own start (store creation, connecting). The writing part alone is
+printed as ``SweepRun.write_s / C``. Targets of the issue: ours <= 0.6x the
+serial run; overhead <= 10 % for maps of >= 12 288 users.
 
     python benchmarks/bench_sweep.py [--repeats 2] [--quick]
 """
@@ -25,9 +43,12 @@ from __future__ import annotations
 import argparse
 import contextlib
 import io
+import json
 import logging
+import os
 import shutil
 import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -56,17 +77,36 @@ def grid(quick: bool) -> dict:
     }
 
 
-def _compute_s(client, since: float) -> float:
-    """Seconds the workers spent in map and world-line tasks since ``since`` (the scheduler's task stream)."""
+def _lines_s(client, since: float) -> float:
+    """Seconds the workers spent in world-line tasks since ``since`` (the scheduler's task stream)."""
     total = 0.0
     for task in client.get_task_stream(start=since):
-        key = str(task.get("key", ""))
-        if "-map-" not in key and "-lines-" not in key:  # maps and their world-line integrations
+        if "-lines-" not in str(task.get("key", "")):  # map tasks time their computing themselves
             continue
         for ss in task.get("startstops", ()):
             if ss["action"] == "compute":
                 total += ss["stop"] - ss["start"]
     return total
+
+
+def serial_s(quick: bool, work: Path) -> float:
+    """Wall seconds of one serial sweep into a fresh store in ``work``, after a warm-up run (imports, caches)."""
+    config = parse_config(grid(quick))
+    run_sweep(config, work / "warm-serial.zarr", workers=0)
+    t = time.perf_counter()
+    run_sweep(config, work / "serial.zarr", workers=0)
+    return time.perf_counter() - t
+
+
+def serial_one_thread_s(quick: bool) -> float:
+    """:func:`serial_s` in a subprocess whose Rust thread pool has 1 thread (RAYON_NUM_THREADS=1)."""
+    with tempfile.TemporaryDirectory(prefix="bench-sweep-1t-") as work:
+        argv = [sys.executable, os.path.abspath(__file__), "--serial-child", work, *(["--quick"] if quick else [])]
+        env = {**os.environ, "RAYON_NUM_THREADS": "1"}
+        out = subprocess.run(argv, capture_output=True, text=True, env=env, check=True).stdout
+    child = json.loads(out.strip().splitlines()[-1])
+    assert child["rayon_threads"] == 1, child
+    return float(child["serial_s"])
 
 
 def measure(quick: bool = False, repeats: int = 2) -> dict:
@@ -86,8 +126,8 @@ def measure(quick: bool = False, repeats: int = 2) -> dict:
     startup_s = time.perf_counter() - t0
     client = Client(cluster)
     client.get_task_stream(start=0)  # starts the task-stream recording
-    best = {"ours": float("inf"), "peer": float("inf"), "maps": float("inf")}
-    overhead = float("inf")
+    best = {"ours": float("inf"), "peer": float("inf"), "peer_1t": float("inf"), "maps": float("inf")}
+    overhead = write_share = float("inf")
     work = Path(tempfile.mkdtemp(prefix="bench-sweep-"))
     try:
         run_sweep(config, work / "warm.zarr", scheduler=cluster.scheduler_address)  # imports, caches: not timed
@@ -95,13 +135,14 @@ def measure(quick: bool = False, repeats: int = 2) -> dict:
         for r in range(repeats):
             since = time.time()
             t = time.perf_counter()
-            run_sweep(config, work / f"ours-{r}.zarr", scheduler=cluster.scheduler_address)
+            run = run_sweep(config, work / f"ours-{r}.zarr", scheduler=cluster.scheduler_address)
             ours = time.perf_counter() - t
             time.sleep(1.0)  # the task stream's records arrive after the results
-            compute = _compute_s(client, since)
+            compute = run.compute_s + _lines_s(client, since)
             if ours < best["ours"]:
                 best["ours"] = ours
                 overhead = (WORKERS * ours - compute) / compute
+                write_share = run.write_s / compute
             t = time.perf_counter()
             run_sweep(config, work / f"peer-{r}.zarr", workers=0)
             best["peer"] = min(best["peer"], time.perf_counter() - t)
@@ -110,6 +151,7 @@ def measure(quick: bool = False, repeats: int = 2) -> dict:
                 for spec in expand(config):
                     rps_main(spec.map_argv(config, work / f"maps-{r}" / spec.key()))
             best["maps"] = min(best["maps"], time.perf_counter() - t)
+            best["peer_1t"] = min(best["peer_1t"], serial_one_thread_s(quick))
     finally:
         client.close()
         cluster.close()
@@ -120,7 +162,9 @@ def measure(quick: bool = False, repeats: int = 2) -> dict:
         "ours_s": best["ours"],
         "peer_s": best["peer"],
         "maps_s": best["maps"],
+        "peer_1t_s": best["peer_1t"],
         "overhead": overhead,
+        "write_share": write_share,
         "startup_s": startup_s,
     }
 
@@ -129,15 +173,26 @@ def pairings(quick: bool = False) -> list:
     """Rows for ``python -m benchmarks`` (cost ratios ours/peer)."""
     m = measure(quick=quick, repeats=1 if quick else 2)
     ratio = m["ours_s"] / m["peer_s"]
+    ratio_1t = m["ours_s"] / m["peer_1t_s"]
     users = 12 * m["nside"] ** 2
     return [
         {
-            "quantity": f"sweep of {m['n_maps']} maps Nside {m['nside']}, 2 workers vs serial (cost ratio ours/peer)",
+            "quantity": f"sweep of {m['n_maps']} maps Nside {m['nside']}, 2 workers (1 Rust thread each) vs serial "
+            "in one process, its Rust kernels on both cores (cost ratio ours/peer)",
             "ours": f"{m['ours_s']:.2f} s",
             "peer": f"{m['peer_s']:.2f} s",
             "ratio": ratio,
             "target": "≤ 0.6×",
             "met": ratio <= 0.6,
+        },
+        {
+            "quantity": f"sweep of {m['n_maps']} maps Nside {m['nside']}, 2 workers (1 Rust thread each) vs serial "
+            "in one process with RAYON_NUM_THREADS=1 (a subprocess; cost ratio ours/peer)",
+            "ours": f"{m['ours_s']:.2f} s",
+            "peer": f"{m['peer_1t_s']:.2f} s",
+            "ratio": ratio_1t,
+            "target": "≤ 0.6×",
+            "met": ratio_1t <= 0.6,
         },
         {
             "quantity": f"sweep of {m['n_maps']} maps, 2 workers vs as many `rps-rs map` runs in one process "
@@ -149,7 +204,8 @@ def pairings(quick: bool = False) -> list:
             "met": m["ours_s"] / m["maps_s"] <= 0.6,
         },
         {
-            "quantity": f"sweep overhead per map ({users} users): worker time not computing / computing",
+            "quantity": f"sweep overhead per map ({users} users): worker time not computing (writing, scheduling, "
+            "transfer, waiting) / computing, (2 T - C) / C",
             "ours": f"{100 * m['overhead']:.1f} %",
             "peer": "0 % (ideal)",
             "ratio": m["overhead"],
@@ -163,15 +219,28 @@ def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--repeats", type=int, default=2)
     p.add_argument("--quick", action="store_true", help="12 maps at Nside 16")
+    p.add_argument("--serial-child", metavar="DIR", help=argparse.SUPPRESS)  # serial_one_thread_s's subprocess
     args = p.parse_args()
+    if args.serial_child:
+        from rps_rs import _core
+
+        print(
+            json.dumps(
+                {"serial_s": serial_s(args.quick, Path(args.serial_child)), "rayon_threads": _core.rayon_threads()}
+            )
+        )
+        return 0
     m = measure(quick=args.quick, repeats=args.repeats)
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     print(f"commit {commit}; CPU {cpu_model()}; {m['n_maps']} maps Nside {m['nside']}; best of {args.repeats}")
     print(f"LocalCluster start-up ({WORKERS} workers): {m['startup_s']:.2f} s (not in the times below)")
     print(f"ours (2 workers): {m['ours_s']:.2f} s; peer (serial, one process): {m['peer_s']:.2f} s")
     print(f"ratio ours/peer: {m['ours_s'] / m['peer_s']:.3f} (target <= 0.6)")
+    one = m["peer_1t_s"]
+    print(f"peer (serial, RAYON_NUM_THREADS=1, subprocess): {one:.2f} s; ratio {m['ours_s'] / one:.3f}")
     print(f"{m['n_maps']} x rps-rs map in one process: {m['maps_s']:.2f} s; ratio {m['ours_s'] / m['maps_s']:.3f}")
-    print(f"overhead per map: {100 * m['overhead']:.1f} % of compute (target <= 10 %)")
+    print(f"overhead per map: {100 * m['overhead']:.1f} % of compute (target <= 10 %), of which writing, reading")
+    print(f"  back, hashing and marking the maps: {100 * m['write_share']:.1f} %")
     print(f"per map: ours {m['ours_s'] / m['n_maps']:.3f} s, peer {m['peer_s'] / m['n_maps']:.3f} s")
     return 0
 

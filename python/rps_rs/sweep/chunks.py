@@ -33,31 +33,22 @@ __all__ = ["ChunkFile", "chunk_files", "write_whole", "PARTIAL"]
 PARTIAL = ".rps-partial"
 
 
-def write_whole(path: Path, data: bytes, *, durable: bool = False) -> None:
+def write_whole(path: Path, data: bytes) -> None:
     """Write ``data`` to ``path`` through ``.<name>.rps-partial`` renamed over it (atomic).
 
     The temporary name is fixed per file (not random, unlike :func:`rps_rs.io.outputs.write_atomic`):
     a map whose writer was killed mid-write is rerun by Dask and its rerun writes and renames the
-    same temporary, so no stray file outlives the sweep. ``durable``: fsync the file before the
-    rename and the directory after it.
+    same temporary, so no stray file outlives the sweep. No fsync: a sweep's files are checked by
+    their hashes when it resumes (:meth:`rps_rs.sweep.store.SweepStore.verified_done`), not trusted.
     """
     tmp = path.with_name(f".{path.name}{PARTIAL}")
     try:
         with open(tmp, "wb") as f:
             f.write(data)
-            if durable:
-                f.flush()
-                os.fsync(f.fileno())
         os.replace(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
-    if durable and hasattr(os, "O_DIRECTORY"):
-        fd = os.open(path.parent, os.O_RDONLY | os.O_DIRECTORY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
 
 
 class ChunkFile:
