@@ -32,10 +32,10 @@ import time
 import healpy as hp
 import numpy as np
 
-from rps_rs import receiver_events, satellite_worldlines, u_errors, visibility
+from rps_rs import receiver_events, satellite_worldlines, u_errors
 from rps_rs.positioning.in_view import position_in_view
 from rps_rs.receivers.timescales import utc_after
-from rps_rs.receivers.visibility import elevation_screen
+from rps_rs.receivers.visibility import elevation_screen, visible
 
 try:  # as part of the package (python -m benchmarks) or as a script
     from .timing import cpu_model
@@ -61,7 +61,7 @@ def measure(
     four = satellite_worldlines(FIXED, EPOCH, "all", span)
 
     def visible_of(emission):
-        return visibility(rx, emission, mask_deg=10.0, threads=threads).visible
+        return visible(rx, emission, mask_deg=10.0, threads=threads)
 
     screen = elevation_screen(rx, 10.0)  # float64 pre-screen: XT only above 9 degrees
 

@@ -30,7 +30,7 @@ def scene():
 
 def test_the_screen_marks_exactly_the_points_above_mask_minus_margin(scene):
     rx, lines = scene
-    approx = _approximate_points(lines.nominal, rx.events_dd[:, 0, 0])
+    approx, _ = _approximate_points(lines.nominal, rx.events_dd[:, 0, 0])
     el = visibility(rx, approx, mask_deg=0.0).elevation_deg
     for mask in (0.0, 10.0, 30.0):
         marked = elevation_screen(rx, mask)(approx)

@@ -13,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rps_rs import Status, occultation, receiver_events, visibility
-from rps_rs.receivers.visibility import RECEIVER_TOL_M, WGS84_A_M, WGS84_B_M
+from rps_rs.receivers.visibility import RECEIVER_TOL_M, WGS84_A_M, WGS84_B_M, visible
 
 A, B = 6378137.0, 6378137.0 * (1 - 1 / 298.257223563)
 
@@ -100,6 +100,44 @@ def test_results_independent_of_threads_and_chunk():
         got = visibility(r, sats, chunk=chunk, threads=threads)
         for name in ("elevation_deg", "azimuth_deg", "clears", "visible", "status"):
             np.testing.assert_array_equal(getattr(got, name), getattr(ref, name))
+
+
+@pytest.mark.parametrize("mask", [-90.0, 0.0, 10.0, 37.5, 90.0])
+def test_visible_equals_visibility_visible(mask):
+    """Oracle: ``visibility(...).visible`` (atan2 elevation, occultation for every pair): ``visible``
+    gives the same bools for positions, events and double-double events, NaN included, and for points
+    placed within 1e-12..1e-5 degrees of the mask, thread count and chunk irrelevant."""
+    rng = np.random.default_rng(5)
+    r = receiver_events(
+        rng.uniform(-89, 89, 9), rng.uniform(-180, 180, 9), 120.0, utc=["2024-03-20T03:06:00"], epoch="2024-03-20"
+    )
+    sats = rng.normal(size=(9, 1, 40, 3))
+    sats *= rng.uniform(2.0e7, 3.0e7, size=(9, 1, 40, 1)) / np.linalg.norm(sats, axis=-1, keepdims=True)
+    # move half the points to within a hair of the mask: along their vertical plane through the receiver
+    el = visibility(r, sats).elevation_deg
+    want = np.clip(mask + rng.choice([-1, 1], el.shape) * 10.0 ** rng.uniform(-12, -5, el.shape), -89.99, 89.99)
+    c2t = r.c2t.reshape(3, 3)  # one instant
+    d = np.einsum("ij,pkj->pki", c2t, sats[:, 0]) - r.sites.itrs_m[:, None, :]
+    up = d / np.linalg.norm(d, axis=-1, keepdims=True)
+    lat, lon = np.deg2rad(r.sites.latitude_deg), np.deg2rad(r.sites.longitude_deg)
+    normal = np.stack([np.cos(lat) * np.cos(lon), np.cos(lat) * np.sin(lon), np.sin(lat)], axis=-1)[:, None, :]
+    horiz = up - np.sum(up * normal, axis=-1, keepdims=True) * normal
+    horiz /= np.linalg.norm(horiz, axis=-1, keepdims=True)
+    w = np.deg2rad(want)[:, 0, :, None]
+    moved = r.sites.itrs_m[:, None, :] + np.linalg.norm(d, axis=-1, keepdims=True) * (
+        np.cos(w) * horiz + np.sin(w) * normal
+    )
+    near = np.einsum("ji,pkj->pki", c2t, moved)  # back to GCRS (C2T is a rotation)
+    sats[:, 0, ::2] = near[:, ::2]
+    sats[0, 0, 3, 1] = np.nan
+    ref = visibility(r, sats, mask_deg=mask)
+    assert (np.abs(ref.elevation_deg - mask) < 1e-7).sum() > 40 or abs(mask) == 90.0  # the atan2 band is exercised
+    events = np.concatenate([np.zeros(sats.shape[:-1] + (1,)), sats], axis=-1)
+    dd = np.stack([events, np.zeros_like(events)], axis=-1)
+    for pts in (sats, events, dd):
+        for chunk, threads in [(64, None), (1, 1), (7, 2)]:
+            np.testing.assert_array_equal(visible(r, pts, mask_deg=mask, chunk=chunk, threads=threads), ref.visible)
+    assert 0 < ref.visible.sum() < ref.visible.size or abs(mask) == 90.0
 
 
 def test_nan_inputs_are_not_visible_with_status_not_finite():

@@ -50,6 +50,7 @@ __all__ = [
     "visibility_kernel",
     "visibility_constants",
     "elevation_screen_kernel",
+    "visible_kernel",
 ]
 
 __version__: str
@@ -288,6 +289,14 @@ def elevation_screen_kernel(
     emission: _F64,
     out: NDArray[np.bool_],
     min_deg: float,
+    chunk: int = 64,
+    threads: int | None = None,
+) -> None: ...
+def visible_kernel(
+    receivers: _F64,
+    emission: _F64,
+    out: NDArray[np.bool_],
+    mask_deg: float,
     chunk: int = 64,
     threads: int | None = None,
 ) -> None: ...

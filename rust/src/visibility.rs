@@ -140,6 +140,47 @@ pub fn sight(rx: &Receiver, s_gcrs: [f64; 3], mask_deg: Option<f64>) -> Sight {
     Sight { elevation_deg, azimuth_deg, clears, visible, status: Status::Ok }
 }
 
+/// Half-width of the band around the mask inside which `visible` takes the
+/// elevation by atan2 as `sight` does, degrees: outside it the sine test
+/// decides, whose float64 error (a few ulp of up / |d|, ~1e-14 degrees) is
+/// 1e7 times smaller.
+pub const MASK_BAND_DEG: f64 = 1e-7;
+
+/// An elevation mask with the sines `visible` compares against.
+#[derive(Clone, Copy, Debug)]
+pub struct Mask {
+    deg: f64,
+    /// sin(mask +- band), or None within the band of +-90 degrees (atan2 decides).
+    sines: Option<(f64, f64)>,
+}
+
+impl Mask {
+    pub fn new(deg: f64) -> Mask {
+        let (hi, lo) = (deg + MASK_BAND_DEG, deg - MASK_BAND_DEG);
+        let sines = (hi < 90.0 && lo > -90.0).then(|| (hi.to_radians().sin(), lo.to_radians().sin()));
+        Mask { deg, sines }
+    }
+}
+
+/// `sight(rx, s_gcrs, Some(mask)).visible`, the same bool, without the
+/// angles where the sine of the elevation (up / |d|) is clear of the mask
+/// by more than `MASK_BAND_DEG`, and without the occultation test below
+/// the mask.
+pub fn visible(rx: &Receiver, s_gcrs: [f64; 3], mask: &Mask) -> bool {
+    let s_gcrs = Vector3::from(s_gcrs);
+    if !rx.finite() || !s_gcrs.iter().all(|v| v.is_finite()) {
+        return false;
+    }
+    let s = rx.c2t * s_gcrs;
+    let d = rx.enu * (s - rx.itrs);
+    let above = match mask.sines {
+        Some((sin_hi, _)) if d[2] >= sin_hi * d.norm() => true,
+        Some((_, sin_lo)) if d[2] < sin_lo * d.norm() => false,
+        _ => d[2].atan2(d[0].hypot(d[1])).to_degrees() >= mask.deg,
+    };
+    above && segment_clears(&s, &rx.itrs, RECEIVER_TOL_M)
+}
+
 /// Whether the elevation of the point `s_gcrs` (m) seen from `rx` may be
 /// at least the angle whose sine is `sin_min`: sin(elevation) = up . d /
 /// |d| with d the ITRS offset from the receiver, the same elevation `sight`
@@ -229,6 +270,51 @@ mod tests {
         }
         assert!(seen[0] > 1000 && seen[1] > 1000, "{seen:?}");
         assert!(may_rise_above(&rx, [f64::NAN, 0.0, 0.0], 0.5));
+    }
+
+    /// Oracle: `sight(..).visible` on random points and masks, and on
+    /// points placed within 1e-12..1e-6 degrees of the mask (inside and
+    /// outside the band), receivers on, above and below the ellipsoid.
+    #[test]
+    fn visible_equals_sight() {
+        let mut st = 29u64;
+        let mut u = || (crate::tests::splitmix64(&mut st) >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0;
+        let (mut seen, mut in_band) = ([0usize; 2], 0usize);
+        for (i, h) in [0.0, 1500.0, -300.0].into_iter().enumerate() {
+            let (lat, lon) = (0.3 + 0.4 * i as f64, -1.1 + 0.9 * i as f64);
+            let up = [lat.cos() * lon.cos(), lat.cos() * lon.sin(), lat.sin()];
+            let itrs = up.map(|c| c * (WGS84_A_M + h));
+            let rx = Receiver::new(itrs, lat, lon, [[0.6, 0.8, 0.0], [-0.8, 0.6, 0.0], [0.0, 0.0, 1.0]]);
+            for k in 0..20000 {
+                let mask_deg = if k % 97 == 0 { 90.0 - 1e-8 * u().abs() } else { u() * 89.0 };
+                let mask = Mask::new(mask_deg);
+                let mut s = [u() * 3e7, u() * 3e7, u() * 3e7];
+                if k % 2 == 0 {
+                    // near the mask: bisect along a great circle for a point at mask + tiny
+                    let el = sight(&rx, s, None).elevation_deg;
+                    let off = 10f64.powf(-12.0 + 6.0 * u().abs()) * u().signum();
+                    let want = (mask_deg + off).clamp(-89.9, 89.9);
+                    let c2t_inv = rx.c2t.transpose();
+                    let d = rx.c2t * Vector3::from(s) - rx.itrs;
+                    let local = rx.enu * d;
+                    let horiz = local[0].hypot(local[1]);
+                    if horiz > 0.0 && el.is_finite() {
+                        let r = local.norm();
+                        let (ce, se) = (want.to_radians().cos(), want.to_radians().sin());
+                        let l = Vector3::new(local[0] / horiz * ce * r, local[1] / horiz * ce * r, se * r);
+                        s = (c2t_inv * (rx.enu.transpose() * l + rx.itrs)).into();
+                    }
+                }
+                let sg = sight(&rx, s, Some(mask_deg));
+                assert_eq!(visible(&rx, s, &mask), sg.visible, "h {h} s {s:?} mask {mask_deg}");
+                seen[sg.visible as usize] += 1;
+                in_band += ((sg.elevation_deg - mask_deg).abs() < MASK_BAND_DEG) as usize;
+            }
+        }
+        assert!(seen[0] > 5000 && seen[1] > 5000 && in_band > 3000, "{seen:?} {in_band}");
+        let rx = equator_rx(0.0);
+        assert!(!visible(&rx, [f64::NAN, 0.0, 0.0], &Mask::new(0.0)));
+        assert!(visible(&rx, [WGS84_A_M + 2e7, 0.0, 0.0], &Mask::new(90.0)));
     }
 
     #[test]

@@ -36,7 +36,7 @@ from ..positioning.in_view import RULES, InViewResult, position_in_view, validat
 from ..positioning.status import Status
 from ..receivers.events import receiver_events
 from ..receivers.timescales import utc_after
-from ..receivers.visibility import elevation_screen, occultation, visibility
+from ..receivers.visibility import elevation_screen, occultation, visible
 from ..worldlines.constellations import candidate_satellites, orbital_elements, satellite_worldlines
 from ..worldlines.ephemeris import PRESET_EPOCH_UTC
 from ..worldlines.metric import PAPER, MetricChoice, metric_choice
@@ -144,7 +144,7 @@ class InViewPlan:
                 events = rx.events_dd
 
                 def visible_of(emission, rx=rx):
-                    return visibility(rx, emission, mask_deg=mask).visible
+                    return visible(rx, emission, mask_deg=mask)
 
                 # XT only for the satellites above the mask less a margin (results unchanged)
                 candidates_of = elevation_screen(rx, mask)

@@ -100,8 +100,9 @@ def validate_mask_deg(mask_deg) -> float:
     return m
 
 
-def _approximate_points(lines, t: np.ndarray) -> Optional[np.ndarray]:
-    """Satellite positions at proper time tau = t per user, (M, N, 4) float64, or None.
+def _approximate_points(lines, t: np.ndarray) -> Optional[tuple[np.ndarray, np.ndarray]]:
+    """Satellite positions at proper time tau = t per user, (M, N, 4) float64, and where they
+    are not finite, (M, N) bool; or None.
 
     Evaluated once per distinct instant; None when there are more than M/8 of them.
     NaN where the evaluation failed (or t is not finite).
@@ -117,7 +118,8 @@ def _approximate_points(lines, t: np.ndarray) -> Optional[np.ndarray]:
             x, _, status = lines.evaluate(a, tau)
             ok = status == 0
             per_time[ok, a] = x[ok, :, 0] + x[ok, :, 1]
-    return per_time[np.asarray(inverse).reshape(-1)]
+    at = np.asarray(inverse).reshape(-1)
+    return per_time[at], ~np.isfinite(per_time).all(axis=2)[at]
 
 
 def _dd_offsets(located: np.ndarray, true: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -229,7 +231,7 @@ def position_in_view(
     if visible_of is not None and candidates_of is not None:
         approx = _approximate_points(xt_lines, ev[:, 0, 0])
         if approx is not None:
-            only = np.asarray(candidates_of(approx), dtype=bool) | ~np.isfinite(approx).all(axis=2)
+            only = np.asarray(candidates_of(approx[0]), dtype=bool) | approx[1]
     want_points = visible_of is not None or select == "all-in-view"
     xt = emission_coordinates(ev, xt_lines, chunk=chunk, threads=threads, points=want_points, only=only, light=lt)
     solved = xt.status == Status.OK

@@ -40,7 +40,7 @@ from ..worldlines.metric import metric_choice
 from ..worldlines.orbits import CASES as PERTURBATION_CASES
 from .events import receiver_events
 from .timescales import coordinate_time_dd, utc_after
-from .visibility import visibility
+from .visibility import visible
 
 __all__ = ["TrackRun", "receiver_track", "LEAD_S", "MAX_EPOCHS", "CSV_COLUMNS", "SUMMARY_KEYS"]
 
@@ -318,7 +318,7 @@ def receiver_track(
         at = lt if not per_sun else light_model(lt.model, lt.bodies, t_s=event_time_s(rx.events_dd), epoch=lead)
 
         def visible_of(emission: np.ndarray, rx=rx) -> np.ndarray:
-            return visibility(rx, emission, mask_deg=mask).visible
+            return visible(rx, emission, mask_deg=mask)
 
         res = position_in_view(
             rx.events_dd, lines, select=select, direction=direction, fixed=fixed, visible_of=visible_of, light=at

@@ -24,7 +24,16 @@ from .. import _core
 from ..positioning.validation import check_execution
 from .events import ReceiverEvents
 
-__all__ = ["Visibility", "visibility", "occultation", "elevation_screen", "WGS84_A_M", "WGS84_B_M", "RECEIVER_TOL_M"]
+__all__ = [
+    "Visibility",
+    "visibility",
+    "visible",
+    "occultation",
+    "elevation_screen",
+    "WGS84_A_M",
+    "WGS84_B_M",
+    "RECEIVER_TOL_M",
+]
 
 #: WGS84 semi-axes and the receiver neighbourhood ignored by the occultation test, m (from the Rust kernel).
 WGS84_A_M, WGS84_B_M, RECEIVER_TOL_M = _core.visibility_constants()
@@ -127,11 +136,16 @@ def visibility(
         raise TypeError(
             f"receivers: expected a ReceiverEvents (rps_rs.receiver_events), got {type(receivers).__name__}"
         )
+    m = _mask(mask_deg)
+    em = _positions("emission", emission, receivers.shape)
+    return _run(*_receiver_arrays(receivers), em, m, chunk, threads, receivers.shape)
+
+
+def _mask(mask_deg) -> float:
     m = float(mask_deg)
     if not (np.isfinite(m) and -90.0 <= m <= 90.0):
         raise ValueError(f"mask_deg: {mask_deg!r} is outside [-90, 90] degrees")
-    em = _positions("emission", emission, receivers.shape)
-    return _run(*_receiver_arrays(receivers), em, m, chunk, threads, receivers.shape)
+    return m
 
 
 def _receiver_arrays(receivers: ReceiverEvents) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -208,15 +222,50 @@ def elevation_screen(receivers: ReceiverEvents, mask_deg: float, margin_deg: flo
     """
     m = float(mask_deg) - float(margin_deg)
     lead = receivers.shape
-    p = int(np.prod(lead, dtype=np.int64))
-    # one row of 14 per receiver: ITRS position, geodetic latitude and longitude (rad), C2T
-    rows = np.ascontiguousarray(np.concatenate([a.reshape(p, -1) for a in _receiver_arrays(receivers)], axis=1))
+    rows = _receiver_rows(receivers)
 
     def candidates_of(approx: np.ndarray) -> np.ndarray:
         a = np.asarray(approx)
-        em = _positions("approx", a.reshape(lead + a.shape[-2:]), lead)
-        out = np.empty(p * em.shape[-2], dtype=bool)
-        _core.elevation_screen_kernel(rows, np.ascontiguousarray(em.reshape(-1, 3)), out, m)
+        em = _kernel_points("approx", a.reshape(lead + a.shape[-2:]), lead)
+        out = np.empty(em.shape[0], dtype=bool)
+        _core.elevation_screen_kernel(rows, em, out, m)
         return out.reshape(a.shape[:-1])
 
     return candidates_of
+
+
+def _receiver_rows(receivers: ReceiverEvents) -> np.ndarray:
+    """One row of 14 per receiver, (P, 14): ITRS position, geodetic latitude and longitude (rad), C2T."""
+    p = int(np.prod(receivers.shape, dtype=np.int64))
+    return np.ascontiguousarray(np.concatenate([a.reshape(p, -1) for a in _receiver_arrays(receivers)], axis=1))
+
+
+def _kernel_points(name: str, a, lead: tuple[int, ...]) -> np.ndarray:
+    """``_positions`` as the (P * K, 3) or (P * K, 4) C-contiguous rows the kernels read (events uncopied)."""
+    arr = np.asarray(a, dtype=np.float64)
+    if arr.ndim == len(lead) + 2 and arr.shape[-1] == 4 and arr.shape[: len(lead)] == lead and arr.flags.c_contiguous:
+        return arr.reshape(-1, 4)
+    return np.ascontiguousarray(_positions(name, arr, lead).reshape(-1, 3))
+
+
+def visible(
+    receivers: ReceiverEvents, emission, *, mask_deg: float = 0.0, chunk: int = 64, threads: int | None = None
+) -> np.ndarray:
+    """``visibility(receivers, emission, mask_deg=mask_deg).visible`` alone, the same bools, faster.
+
+    The elevation is compared through its sine (up / distance) except within 1e-7 degrees of the
+    mask, where it is taken by atan2 exactly as :func:`visibility` does, and the occultation is
+    tested only above the mask; no angles are returned. Parameters, shapes and errors as
+    :func:`visibility`; the result has shape P + (K,).
+    """
+    if not isinstance(receivers, ReceiverEvents):
+        raise TypeError(
+            f"receivers: expected a ReceiverEvents (rps_rs.receiver_events), got {type(receivers).__name__}"
+        )
+    m = _mask(mask_deg)
+    check_execution(chunk, threads)
+    lead = receivers.shape
+    em = _kernel_points("emission", emission, lead)
+    out = np.empty(em.shape[0], dtype=bool)
+    _core.visible_kernel(_receiver_rows(receivers), em, out, m, chunk=chunk, threads=threads)
+    return out.reshape(lead + (-1,))

@@ -68,6 +68,7 @@ use super::status::Status;
 use super::tx::RootRule;
 use crate::dd::DD;
 use crate::spacetime::{is_finite, sub, Vec4};
+use crate::worldline::check_span;
 
 /// Most usable satellites in view per user: C(64, 4) = 635376 tuples.
 pub const MAX_VISIBLE: usize = 64;
@@ -135,35 +136,56 @@ impl Selection {
 /// A usable satellite: its index, emission events and float64 screen data.
 struct Sat {
     index: usize,
+    tau: DD,
     xt: (Vec4, Vec4),
-    tx: Vec4,
+    /// The TX emission event (None: not evaluated yet, see `TxPoints`).
+    tx: Option<Vec4>,
     /// Unit line of sight toward the XT emission point (as `dop` forms it).
     e: [f64; 3],
     /// 1 / (u^0 + e . u).
     inv_f: f64,
-    /// TX emission event minus the true event, float64.
+    /// TX emission event minus the true event, float64 (with `tx` only).
     p: [f64; 4],
 }
 
-fn sat(index: usize, event: &Vec4, tau: DD, xt: &Lines, tx: &Lines) -> Option<Sat> {
+/// When the TX emission events are evaluated: for every usable satellite
+/// (`Eager`: MinDd screens with them), or only for the chosen tuple
+/// (`Lazy`: MaxJ and MinGdop score the XT events alone). A lazy choice
+/// whose TX evaluation fails is redone eagerly, so the two give the same
+/// selection (eager drops the satellites whose TX line fails to evaluate).
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum TxPoints {
+    Eager,
+    Lazy,
+}
+
+/// The TX emission event of satellite `index` at `tau` (None: evaluation failed or not finite).
+fn tx_point(index: usize, tau: DD, tx: &Lines) -> Option<Vec4> {
+    tx[index].position(tau).ok().filter(is_finite)
+}
+
+fn sat(index: usize, event: &Vec4, tau: DD, xt: &Lines, tx: &Lines, when: TxPoints) -> Option<Sat> {
     if !tau.is_finite() {
         return None;
     }
     let (x, u) = xt[index].event(tau).ok()?;
-    let g = tx[index].position(tau).ok()?;
-    if !is_finite(&x) || !is_finite(&u) || !is_finite(&g) {
+    if !is_finite(&x) || !is_finite(&u) {
         return None;
     }
+    let g = match when {
+        TxPoints::Eager => Some(tx_point(index, tau, tx)?),
+        TxPoints::Lazy => None,
+    };
     let d = sub(&x, event).map(|c| c.hi);
     let r = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
     let e = [d[1] / r, d[2] / r, d[3] / r];
     let uh = u.map(|c| c.hi);
     let inv_f = 1.0 / (uh[0] + e[0] * uh[1] + e[1] * uh[2] + e[2] * uh[3]);
-    let p = sub(&g, event).map(|c| c.hi);
+    let p = g.map_or([f64::NAN; 4], |g| sub(&g, event).map(|c| c.hi));
     if !(e.iter().all(|c| c.is_finite()) && inv_f.is_finite()) {
         return None;
     }
-    Some(Sat { index, xt: (x, u), tx: g, e, inv_f, p })
+    Some(Sat { index, tau, xt: (x, u), tx: g, e, inv_f, p })
 }
 
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -355,7 +377,8 @@ fn confirm(rule: Rule, event: &Vec4, s: [&Sat; 4], light: Option<&ShapiroLight>)
         Rule::MaxJ => -geometry(event, &s.map(|t| t.xt)).jacobian.abs(),
         Rule::MinGdop => dop(event, &s.map(|t| t.xt.0)).ok()?.gdop,
         Rule::MinDd => {
-            let fix = fix_on(Ok(s.map(|t| t.tx)), &RootRule::Nearest(*event), light);
+            let g = s.map(|t| t.tx.expect("MinDd evaluates the TX events eagerly"));
+            let fix = fix_on(Ok(g), &RootRule::Nearest(*event), light);
             delta(&fix.event, event).0.hi
         }
     };
@@ -520,12 +543,20 @@ fn max_j_first_round(event: &Vec4, sats: &[Sat]) -> Option<[usize; 4]> {
     }
 }
 
-/// The chosen tuple's U-error (as `u_error`, from the given tau).
-fn finish(event: &Vec4, sats: &[Sat], t: [usize; 4], n_visible: usize, light: Option<&ShapiroLight>) -> Selection {
+/// The chosen tuple's U-error (as `u_error`, from the given tau), its TX
+/// emission events `g`.
+fn finish(
+    event: &Vec4,
+    sats: &[Sat],
+    t: [usize; 4],
+    g: [Vec4; 4],
+    n_visible: usize,
+    light: Option<&ShapiroLight>,
+) -> Selection {
     let s = t.map(|i| &sats[i]);
     let geo = geometry(event, &s.map(|x| x.xt));
     let gdop = dop(event, &s.map(|x| x.xt.0)).map_or(f64::NAN, |d| d.gdop);
-    let fix = fix_on(Ok(s.map(|x| x.tx)), &RootRule::Nearest(*event), light);
+    let fix = fix_on(Ok(g), &RootRule::Nearest(*event), light);
     let (dd, dt) = delta(&fix.event, event);
     Selection {
         chosen: s.map(|x| x.index as i32),
@@ -540,12 +571,26 @@ fn finish(event: &Vec4, sats: &[Sat], t: [usize; 4], n_visible: usize, light: Op
     }
 }
 
-/// Usable satellites in view: visible, finite tau, both lines evaluate.
-fn usable(event: &Vec4, tau: &[DD], visible: &[bool], xt: &Lines, tx: &Lines) -> Vec<Sat> {
+/// Usable satellites in view: visible, finite tau, the XT line evaluates
+/// (and, `Eager`, the TX line too).
+fn usable(event: &Vec4, tau: &[DD], visible: &[bool], xt: &Lines, tx: &Lines, when: TxPoints) -> Vec<Sat> {
     (0..tau.len().min(visible.len()).min(xt.len()).min(tx.len()))
         .filter(|&i| visible[i])
-        .filter_map(|i| sat(i, event, tau[i], xt, tx))
+        .filter_map(|i| sat(i, event, tau[i], xt, tx, when))
         .collect()
+}
+
+/// The TX emission events of tuple t: those evaluated already, the others
+/// now (None when one fails).
+fn tx_points(sats: &[Sat], t: [usize; 4], tx: &Lines) -> Option<[Vec4; 4]> {
+    let mut g = [[DD::NAN; 4]; 4];
+    for (k, &i) in t.iter().enumerate() {
+        g[k] = match sats[i].tx {
+            Some(x) => x,
+            None => tx_point(sats[i].index, sats[i].tau, tx)?,
+        };
+    }
+    Some(g)
 }
 
 /// One user: the best visible 4-tuple under `rule` and its U-error.
@@ -570,15 +615,51 @@ pub fn select_on(
     if !is_finite(event) {
         return Selection::none(Status::NotFinite, 0);
     }
-    let sats = usable(event, tau, visible, xt, tx);
+    if rule != Rule::MinDd {
+        let sats = usable(event, tau, visible, xt, tx, TxPoints::Lazy);
+        let v = sats.len();
+        if v < 4 {
+            // the eager set is a subset: too few as well
+            return Selection::none(Status::TooFewInView, v);
+        }
+        let t = best_tuple(rule, event, &sats, light);
+        if let Some(Some(g)) = t.map(|t| tx_points(&sats, t, tx)) {
+            // the eager set is this set less the satellites whose TX line
+            // fails; it holds the chosen four, so its best tuple is the same
+            // (ties go to the same smallest tuple). It is this whole set when
+            // every tau lies in its TX line's span (inside it evaluation
+            // fails only for a non-finite result), which also keeps n_visible
+            if sats.iter().all(|s| s.tx.is_some() || check_span(s.tau, tx[s.index].span()).is_ok()) {
+                return finish(event, &sats, t.expect("chosen"), g, v, light);
+            }
+        }
+    }
+    chosen_eagerly(event, tau, visible, (xt, tx), rule, light)
+}
+
+/// `select_on` with every usable satellite's TX event evaluated first.
+fn chosen_eagerly(
+    event: &Vec4,
+    tau: &[DD],
+    visible: &[bool],
+    (xt, tx): (&Lines, &Lines),
+    rule: Rule,
+    light: Option<&ShapiroLight>,
+) -> Selection {
+    let sats = usable(event, tau, visible, xt, tx, TxPoints::Eager);
     let v = sats.len();
     if v < 4 {
         return Selection::none(Status::TooFewInView, v);
     }
     match best_tuple(rule, event, &sats, light) {
-        Some(t) => finish(event, &sats, t, v, light),
+        Some(t) => finish(event, &sats, t, eager_points(&sats, t), v, light),
         None => Selection::none(no_tuple_status(rule, event, &sats, light), v),
     }
+}
+
+/// The TX emission events of tuple t of an eager set.
+fn eager_points(sats: &[Sat], t: [usize; 4]) -> [Vec4; 4] {
+    t.map(|i| sats[i].tx.expect("eager sets evaluate every TX event"))
 }
 
 /// Why no tuple is eligible: for `MinDd` the lexicographically first
@@ -587,7 +668,7 @@ fn no_tuple_status(rule: Rule, event: &Vec4, sats: &[Sat], light: Option<&Shapir
     match rule {
         Rule::MaxJ => Status::NotFinite,
         Rule::MinGdop => Status::RankDeficient,
-        Rule::MinDd => finish(event, sats, [0, 1, 2, 3], sats.len(), light).status,
+        Rule::MinDd => finish(event, sats, [0, 1, 2, 3], eager_points(sats, [0, 1, 2, 3]), sats.len(), light).status,
     }
 }
 
@@ -595,7 +676,7 @@ fn no_tuple_status(rule: Rule, event: &Vec4, sats: &[Sat], light: Option<&Shapir
 /// of the tests.
 #[cfg(test)]
 pub fn select_exhaustive(event: &Vec4, tau: &[DD], visible: &[bool], xt: &Lines, tx: &Lines, rule: Rule) -> Selection {
-    let sats = usable(event, tau, visible, xt, tx);
+    let sats = usable(event, tau, visible, xt, tx, TxPoints::Eager);
     let v = sats.len();
     if v < 4 {
         return Selection::none(Status::TooFewInView, v);
@@ -609,7 +690,7 @@ pub fn select_exhaustive(event: &Vec4, tau: &[DD], visible: &[bool], xt: &Lines,
         }
     });
     match best {
-        Some((_, t)) => finish(event, &sats, t, v, None),
+        Some((_, t)) => finish(event, &sats, t, eager_points(&sats, t), v, None),
         None => Selection::none(no_tuple_status(rule, event, &sats, None), v),
     }
 }

@@ -6,7 +6,7 @@
 
 use super::position::fill;
 use crate::position::fill::{Cols, Widths};
-use crate::visibility::{may_rise_above, sight, Receiver, RECEIVER_TOL_M, WGS84_A_M, WGS84_B_M};
+use crate::visibility::{may_rise_above, sight, visible, Mask, Receiver, RECEIVER_TOL_M, WGS84_A_M, WGS84_B_M};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2, PyReadwriteArray1, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -20,6 +20,14 @@ fn rows<const K: usize>(name: &str, a: &PyReadonlyArray2<'_, f64>) -> PyResult<V
     Ok(flat.chunks_exact(K).map(|c| std::array::from_fn(|i| c[i])).collect())
 }
 
+/// Points from rows (x, y, z) or events (t, x, y, z).
+fn points(name: &str, a: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<[f64; 3]>> {
+    if a.shape()[1] == 4 {
+        return Ok(rows::<4>(name, a)?.into_iter().map(|r| [r[1], r[2], r[3]]).collect());
+    }
+    rows(name, a)
+}
+
 fn rw<'py, T: numpy::Element>(name: &str, a: &Bound<'py, PyArray1<T>>) -> PyResult<PyReadwriteArray1<'py, T>> {
     a.try_readwrite().map_err(|e| {
         PyValueError::new_err(format!("{name}: cannot write into this array ({e}); pass a separate, writeable output"))
@@ -30,10 +38,37 @@ fn slice_mut<'a, T: numpy::Element>(name: &str, a: &'a mut PyReadwriteArray1<'_,
     a.as_slice_mut().map_err(|_| PyValueError::new_err(format!("{name}: the output array must be C-contiguous")))
 }
 
+/// Receivers from rows of 14 (ITRS position m, geodetic latitude and
+/// longitude rad, row-major C2T), the (M * N, 3) emission points and N.
+fn receiver_rows(
+    receivers: &PyReadonlyArray2<'_, f64>,
+    emission: &PyReadonlyArray2<'_, f64>,
+) -> PyResult<(Vec<Receiver>, Vec<[f64; 3]>, usize)> {
+    let rows14: Vec<[f64; 14]> = rows("receivers", receivers)?;
+    let em = points("emission", emission)?;
+    let m = rows14.len();
+    if (m == 0 && !em.is_empty()) || (m > 0 && !em.len().is_multiple_of(m)) {
+        return Err(PyValueError::new_err(format!("emission: {} rows, not a multiple of {m} receivers", em.len())));
+    }
+    let n = em.len().checked_div(m).unwrap_or(0);
+    let rxs = rows14
+        .iter()
+        .map(|r| {
+            Receiver::new(
+                [r[0], r[1], r[2]],
+                r[3],
+                r[4],
+                [[r[5], r[6], r[7]], [r[8], r[9], r[10]], [r[11], r[12], r[13]]],
+            )
+        })
+        .collect();
+    Ok((rxs, em, n))
+}
+
 /// The elevation pre-screen (`may_rise_above`) of M receivers given as
 /// rows of 14: ITRS position (m), geodetic latitude and longitude (rad) and
 /// the row-major C2T matrix; `out[k]` for every (receiver, point) pair of
-/// `emission` (M * N, 3), receiver-major: whether the point's elevation may
+/// `emission` (M * N, 3) points or (M * N, 4) events, receiver-major: whether the point's elevation may
 /// be at least `min_deg` (non-finite points: true).
 #[pyfunction]
 #[pyo3(signature = (receivers, emission, out, min_deg, chunk=64, threads=None))]
@@ -46,30 +81,42 @@ fn elevation_screen_kernel(
     chunk: usize,
     threads: Option<usize>,
 ) -> PyResult<()> {
-    let rows14: Vec<[f64; 14]> = rows("receivers", &receivers)?;
-    let em: Vec<[f64; 3]> = rows("emission", &emission)?;
-    let m = rows14.len();
-    if (m == 0 && !em.is_empty()) || (m > 0 && !em.len().is_multiple_of(m)) {
-        return Err(PyValueError::new_err(format!("emission: {} rows, not a multiple of {m} receivers", em.len())));
-    }
-    let n = em.len().checked_div(m).unwrap_or(0);
-    let rxs: Vec<Receiver> = rows14
-        .iter()
-        .map(|r| {
-            Receiver::new(
-                [r[0], r[1], r[2]],
-                r[3],
-                r[4],
-                [[r[5], r[6], r[7]], [r[8], r[9], r[10]], [r[11], r[12], r[13]]],
-            )
-        })
-        .collect();
-    let mut o = rw("out", &out)?;
+    let sin_min = min_deg.to_radians().sin();
+    per_pair(py, (&receivers, &emission, &out), (chunk, threads), |rx, s| may_rise_above(rx, s, sin_min))
+}
+
+/// `out[k] = test(receiver, point)` for every (receiver, point) pair of
+/// `receiver_rows`, receiver-major.
+fn per_pair(
+    py: Python<'_>,
+    (receivers, emission, out): (&PyReadonlyArray2<'_, f64>, &PyReadonlyArray2<'_, f64>, &Bound<'_, PyArray1<bool>>),
+    (chunk, threads): (usize, Option<usize>),
+    test: impl Fn(&Receiver, [f64; 3]) -> bool + Sync + Send,
+) -> PyResult<()> {
+    let (rxs, em, n) = receiver_rows(receivers, emission)?;
+    let m = rxs.len();
+    let mut o = rw("out", out)?;
     let cols = Cols { bools: vec![slice_mut("out", &mut o)?], ..Default::default() };
     let widths = Widths { bools: vec![1], ..Default::default() };
-    let sin_min = min_deg.to_radians().sin();
-    let screen = |k: usize| may_rise_above(&rxs[k / n], em[k], sin_min);
-    fill(py, threads, m * n, chunk.saturating_mul(n.max(1)), cols, &widths, screen, |v, r, j| r.bools(0, j, [*v]))
+    let of_pair = |k: usize| test(&rxs[k / n], em[k]);
+    fill(py, threads, m * n, chunk.saturating_mul(n.max(1)), cols, &widths, of_pair, |v, r, j| r.bools(0, j, [*v]))
+}
+
+/// `visible` (the `visible` of `visibility_kernel` alone) of every
+/// (receiver, point) pair, receivers as in `elevation_screen_kernel`.
+#[pyfunction]
+#[pyo3(signature = (receivers, emission, out, mask_deg, chunk=64, threads=None))]
+fn visible_kernel(
+    py: Python<'_>,
+    receivers: PyReadonlyArray2<'_, f64>,
+    emission: PyReadonlyArray2<'_, f64>,
+    out: Bound<'_, PyArray1<bool>>,
+    mask_deg: f64,
+    chunk: usize,
+    threads: Option<usize>,
+) -> PyResult<()> {
+    let mask = Mask::new(mask_deg);
+    per_pair(py, (&receivers, &emission, &out), (chunk, threads), |rx, s| visible(rx, s, &mask))
 }
 
 /// Elevation (deg), azimuth (deg), clears, visible and status of every
@@ -150,5 +197,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(visibility_kernel, m)?)?;
     m.add_function(wrap_pyfunction!(visibility_constants, m)?)?;
     m.add_function(wrap_pyfunction!(elevation_screen_kernel, m)?)?;
+    m.add_function(wrap_pyfunction!(visible_kernel, m)?)?;
     Ok(())
 }
