@@ -468,14 +468,59 @@ fn consider(
 }
 
 /// Per (a, b, c) of the `MaxJ` screen: N = (e_b - e_a) x (e_c - e_a),
-/// N . e_a, inv_f_a inv_f_b inv_f_c and a bound on the screen |j| of every
-/// (a, b, c, d).
+/// N . e_a and inv_f_a inv_f_b inv_f_c.
 struct Triple {
-    t: [usize; 3],
     n: [f64; 3],
     n_a: f64,
     f: f64,
-    bound: f64,
+}
+
+impl Triple {
+    /// The triple a < b < c, its difference e_b - e_a and inv_f_a inv_f_b given.
+    fn of(sats: &[Sat], a: usize, ba: [f64; 3], fab: f64, c: usize) -> Triple {
+        let n = cross(ba, diff(sats[c].e, sats[a].e));
+        Triple { n, n_a: dot(n, sats[a].e), f: fab * sats[c].inv_f }
+    }
+
+    /// The screen value j of (a, b, c, d).
+    fn j(&self, d: &Sat) -> f64 {
+        (dot(self.n, d.e) - self.n_a) * (self.f * d.inv_f)
+    }
+}
+
+/// The screen value j of the ascending tuple t, as `max_j_first_round` forms it.
+fn screen_j(sats: &[Sat], t: [usize; 4]) -> f64 {
+    let [a, b, c, d] = t;
+    let ba = diff(sats[b].e, sats[a].e);
+    Triple::of(sats, a, ba, sats[a].inv_f * sats[b].inv_f, c).j(&sats[d])
+}
+
+/// A tuple with a large |J|, found greedily in O(V): the satellite nearest
+/// the user's zenith (its geocentric direction), the one farthest from it,
+/// the one that makes the largest triangle with both, the one that makes
+/// the largest screen |j| with the three. Ascending.
+fn seed_tuple(event: &Vec4, sats: &[Sat]) -> [usize; 4] {
+    let up = [event[1].hi, event[2].hi, event[3].hi];
+    let argmax = |score: &dyn Fn(&Sat) -> f64, taken: &[usize]| -> usize {
+        let mut best: Option<(f64, usize)> = None;
+        for (i, s) in sats.iter().enumerate() {
+            let v = score(s);
+            if !taken.contains(&i) && best.is_none_or(|(bv, _)| v > bv) {
+                best = Some((v, i));
+            }
+        }
+        best.map_or_else(|| (0..sats.len()).find(|i| !taken.contains(i)).unwrap_or(0), |b| b.1)
+    };
+    let a = argmax(&|s| dot(s.e, up), &[]);
+    let ea = sats[a].e;
+    let b = argmax(&|s| dot(diff(s.e, ea), diff(s.e, ea)), &[a]);
+    let ba = diff(sats[b].e, ea);
+    let c = argmax(&|s| dot(cross(ba, diff(s.e, ea)), cross(ba, diff(s.e, ea))), &[a, b]);
+    let n = cross(ba, diff(sats[c].e, ea));
+    let d = argmax(&|s| (dot(n, diff(s.e, ea)) * s.inv_f).abs(), &[a, b, c]);
+    let mut t = [a, b, c, d];
+    t.sort_unstable();
+    t
 }
 
 /// Round 1 of `best_tuple` for `MaxJ`, without the other rounds' bounds:
@@ -488,49 +533,32 @@ struct Triple {
 /// float64 error is of the same few eps |N| ~ 1e-15 as `d_det`'s, inside
 /// the margin of the module notes). The set lo <= T_0 does not depend on
 /// the order in which tuples are screened (nor do the confirmations, ties
-/// going to the smaller tuple), so the triples are screened from the one
-/// with the largest bound on down, and a triple whose bound B gives
-/// lo(B) > T (the running min of hi; lo decreases with |j|) is skipped
-/// whole: lo >= lo(B) > T >= T_0 for each of its tuples. Bound: |N . e_d -
-/// N . e_a| <= |N| + |N . e_a| for unit e_d, times 1 + 1e-12 for rounding.
+/// going to the smaller tuple). The running min T of hi starts at the hi
+/// of a greedy `seed_tuple` (a tuple's hi, computed as in the loop, so the
+/// final T is T_0), and whatever cannot reach T is skipped whole, its
+/// tuples having lo >= lo(B) > T >= T_0 (lo decreases with |j|):
+/// - a pair (a, b) whose bound B_ab on every triple's bound gives
+///   lo(B_ab) > T: |N| <= |e_b - e_a| |e_c - e_a| <= 2 |e_b - e_a| and
+///   |N . e_a| = |det(e_a, e_b, e_c)| <= |e_a x e_b|, so B_ab = (2 |e_b -
+///   e_a| + |e_a x e_b|) |inv_f_a inv_f_b| F^2 (1 + 1e-10), F the largest
+///   |inv_f| after b (the 1e-10 covers the float64 rounding of both);
+/// - a triple whose bound B on the screen |j| of every (a, b, c, d), d > c,
+///   gives lo(B) > T: |N . e_d - N . e_a| <= |N| + |N . e_a| for unit e_d,
+///   so B = (|N| + |N . e_a|) |f| F_c (1 + 1e-12 for rounding), F_c the
+///   largest |inv_f| after c.
 fn max_j_first_round(event: &Vec4, sats: &[Sat]) -> Option<[usize; 4]> {
-    let v = sats.len();
-    let mut max_f_after = vec![0.0f64; v + 1];
-    for i in (0..v).rev() {
-        max_f_after[i] = max_f_after[i + 1].max(sats[i].inv_f.abs());
-    }
-    let mut triples: Vec<Triple> = Vec::with_capacity(v * (v - 1) * (v - 2) / 6);
-    for a in 0..v {
-        for b in a + 1..v {
-            let ba = diff(sats[b].e, sats[a].e);
-            let fab = sats[a].inv_f * sats[b].inv_f;
-            for c in b + 1..v - 1 {
-                let n = cross(ba, diff(sats[c].e, sats[a].e));
-                let n_a = dot(n, sats[a].e);
-                let f = fab * sats[c].inv_f;
-                let bound = (dot(n, n).sqrt() + n_a.abs()) * (f.abs() * max_f_after[c + 1]) * (1.0 + 1e-12);
-                triples.push(Triple { t: [a, b, c], n, n_a, f, bound });
-            }
-        }
-    }
-    let top = (0..triples.len()).fold(0, |m, i| if triples[i].bound > triples[m].bound { i } else { m });
-    triples.swap(0, top);
-    let mut thr = f64::INFINITY;
+    let soa = Soa::of(sats);
+    let thr = max_j_interval(screen_j(sats, seed_tuple(event, sats))).1;
     let mut cands: Vec<(f64, [usize; 4])> = Vec::new();
-    for tr in &triples {
-        // a non-finite bound has lo = -inf: screened
-        if max_j_interval(tr.bound).0 > thr {
-            continue;
-        }
-        let [a, b, c] = tr.t;
-        for (d, sd) in sats.iter().enumerate().skip(c + 1) {
-            let (lo, hi) = max_j_interval((dot(tr.n, sd.e) - tr.n_a) * (tr.f * sd.inv_f));
-            thr = thr.min(hi);
-            if lo <= thr {
-                cands.push((lo, [a, b, c, d]));
-            }
-        }
-    }
+    #[cfg(target_arch = "x86_64")]
+    let thr = if crate::dd::cpu::has_avx2_fma() {
+        // SAFETY: the CPU has AVX2 (checked just above).
+        unsafe { scan_avx2(&soa, thr, &mut cands) }
+    } else {
+        scan(&soa, thr, &mut cands)
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let thr = scan(&soa, thr, &mut cands);
     let mut best = None;
     for &(lo, t) in &cands {
         if lo <= thr {
@@ -541,6 +569,104 @@ fn max_j_first_round(event: &Vec4, sats: &[Sat]) -> Option<[usize; 4]> {
         Some((s, t)) if s <= thr => Some(t),
         _ => None,
     }
+}
+
+/// The screen data of the usable satellites as arrays (unit vectors e,
+/// inv_f and the largest |inv_f| after each), for loops the compiler
+/// vectorises; the arithmetic is `Triple`'s, operation for operation.
+struct Soa {
+    v: usize,
+    e: [[f64; MAX_VISIBLE]; 3],
+    f: [f64; MAX_VISIBLE],
+    f_after: [f64; MAX_VISIBLE + 1],
+}
+
+impl Soa {
+    fn of(sats: &[Sat]) -> Soa {
+        let v = sats.len();
+        let mut soa = Soa { v, e: [[0.0; MAX_VISIBLE]; 3], f: [0.0; MAX_VISIBLE], f_after: [0.0; MAX_VISIBLE + 1] };
+        for (i, s) in sats.iter().enumerate() {
+            for k in 0..3 {
+                soa.e[k][i] = s.e[k];
+            }
+            soa.f[i] = s.inv_f;
+        }
+        for i in (0..v).rev() {
+            soa.f_after[i] = soa.f_after[i + 1].max(sats[i].inv_f.abs());
+        }
+        soa
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn scan_avx2(soa: &Soa, thr: f64, cands: &mut Vec<(f64, [usize; 4])>) -> f64 {
+    scan(soa, thr, cands)
+}
+
+/// The loops of `max_j_first_round` from the running min `thr`: pairs and
+/// triples that cannot reach it skipped, the tuples with lo <= the running
+/// min pushed to `cands`; returns the final min (T_0). Per pair (a, b) the
+/// triples (N, N . e_a, f, bound) of every c, then per triple kept the
+/// screen values j of every d, each a branch-free loop over arrays.
+#[inline(always)]
+fn scan(soa: &Soa, mut thr: f64, cands: &mut Vec<(f64, [usize; 4])>) -> f64 {
+    let (v, [ex, ey, ez], fi) = (soa.v, &soa.e, &soa.f);
+    let (mut n, mut na, mut ff, mut bd) =
+        ([[0.0; MAX_VISIBLE]; 3], [0.0; MAX_VISIBLE], [0.0; MAX_VISIBLE], [0.0; MAX_VISIBLE]);
+    let mut js = [0.0; MAX_VISIBLE];
+    for a in 0..v {
+        let ea = [ex[a], ey[a], ez[a]];
+        for b in a + 1..v.saturating_sub(2) {
+            let ba = diff([ex[b], ey[b], ez[b]], ea);
+            let fab = fi[a] * fi[b];
+            let f_max = soa.f_after[b + 1];
+            let ab = cross(ea, [ex[b], ey[b], ez[b]]);
+            let pair = (2.0 * dot(ba, ba).sqrt() + dot(ab, ab).sqrt()) * (fab.abs() * f_max * f_max) * (1.0 + 1e-10);
+            // a non-finite bound has lo = -inf: screened
+            if max_j_interval(pair).0 > thr {
+                continue;
+            }
+            for c in b + 1..v - 1 {
+                // Triple::of, and the triple's bound
+                let ca = [ex[c] - ea[0], ey[c] - ea[1], ez[c] - ea[2]];
+                let t = [ba[1] * ca[2] - ba[2] * ca[1], ba[2] * ca[0] - ba[0] * ca[2], ba[0] * ca[1] - ba[1] * ca[0]];
+                n[0][c] = t[0];
+                n[1][c] = t[1];
+                n[2][c] = t[2];
+                na[c] = t[0] * ea[0] + t[1] * ea[1] + t[2] * ea[2];
+                ff[c] = fab * fi[c];
+                let norm = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+                bd[c] = (norm + na[c].abs()) * (ff[c].abs() * soa.f_after[c + 1]) * (1.0 + 1e-12);
+            }
+            for c in b + 1..v - 1 {
+                if max_j_interval(bd[c]).0 > thr {
+                    continue;
+                }
+                let (t, nac, fc) = ([n[0][c], n[1][c], n[2][c]], na[c], ff[c]);
+                let js = &mut js[c + 1..v];
+                let (xs, ys, zs, fs) = (&ex[c + 1..v], &ey[c + 1..v], &ez[c + 1..v], &fi[c + 1..v]);
+                // the largest finite |j| (its hi is the least: hi decreases with |j|)
+                // (-1: none finite; a non-finite j has hi = +inf)
+                let mut top = -1.0f64;
+                for ((((j, x), y), z), f) in js.iter_mut().zip(xs).zip(ys).zip(zs).zip(fs) {
+                    // Triple::j
+                    *j = (t[0] * x + t[1] * y + t[2] * z - nac) * (fc * f);
+                    top = top.max(if j.is_finite() { j.abs() } else { -1.0 });
+                }
+                if top >= 0.0 {
+                    thr = thr.min(max_j_interval(top).1);
+                }
+                for (k, &j) in js.iter().enumerate() {
+                    let lo = max_j_interval(j).0;
+                    if lo <= thr {
+                        cands.push((lo, [a, b, c, c + 1 + k]));
+                    }
+                }
+            }
+        }
+    }
+    thr
 }
 
 /// The chosen tuple's U-error (as `u_error`, from the given tau), its TX
