@@ -292,15 +292,16 @@ PAIRING_RADIUS_KM = 15_000.0
 GIB = 2**30
 
 
-def xt_tx_pairing(nside: int, repeats: int, nominal) -> dict:
-    """Pairing a at ``nside``: our double-double XT + TX against numpy float64 Newton XT + Bancroft."""
+def xt_tx_pairing(nside: int, repeats: int, nominal, threads: int | None = None) -> dict:
+    """Pairing a at ``nside``: our double-double XT + TX against numpy float64 Newton XT + Bancroft
+    (numpy on one thread; ours on ``threads``, None: the global pool, all cores)."""
     ev = paper_users(nside, PAIRING_RADIUS_KM * 1e3)
     truth64 = ev[..., 0] + ev[..., 1]
     circles = CirclesF64(SATS)
 
     def ours():
-        xt = emission_coordinates(ev, nominal)
-        return locate(xt.tau, nominal, choose="nearest", reference=ev)
+        xt = emission_coordinates(ev, nominal, threads=threads)
+        return locate(xt.tau, nominal, choose="nearest", reference=ev, threads=threads)
 
     def peer():
         return bancroft_f64(xt_f64(truth64, circles), truth64)
@@ -310,7 +311,13 @@ def xt_tx_pairing(nside: int, repeats: int, nominal) -> dict:
     err = np.nanmedian(error_dd_m(ours().event, ev))
     if not err < 1e-9:
         raise RuntimeError(f"Nside {nside}: our XT + TX misses the true events by {err:.3g} m (median)")
-    return speedup_row(f"XT + TX per user, Nside {nside} (pairing a)", t_ours, t_peer, len(ev), "us", 3.0)
+    if threads is None:
+        return speedup_row(f"XT + TX per user, Nside {nside} (pairing a)", t_ours, t_peer, len(ev), "us", 3.0)
+    r = speedup_row(
+        f"XT + TX per user, Nside {nside}, ours on {threads} thread (pairing a)", t_ours, t_peer, len(ev), "us", 3.0
+    )
+    r.update(target="— (per core, for information)", met=None)
+    return r
 
 
 def map_scaling_pairing(small: int, large: int, repeats: int) -> dict:
@@ -360,6 +367,8 @@ def pairings(quick: bool = False) -> list[dict]:
     rows = [xt_tx_pairing(16, repeats, nominal)]
     if not quick:
         rows.append(xt_tx_pairing(64, max(3, repeats // 3), nominal))
+    # numpy runs on one core: the same pairing with ours on one thread too
+    rows.append(xt_tx_pairing(64 if not quick else 16, max(3, repeats // 3), nominal, threads=1))
     small, large = (16, 64) if quick else (64, 256)
     rows.append(map_scaling_pairing(small, large, 2 if quick else 3))
     rows.append(map_memory_pairing(large))

@@ -3,8 +3,9 @@
 A row is a dict with the keys of :data:`COLUMNS`: ``quantity`` (str),
 ``ours`` and ``peer`` (str, with units), ``ratio`` (float; the quantity says
 whether it is peer/ours or ours/peer), ``target`` (str such as "≥ 3×") and
-``met`` (bool). A module that could not run gives a note instead (a row with
-``note`` and ``quantity`` only).
+``met`` (bool, or None for a row given for information, without a target).
+A module that could not run gives a note instead (a row with ``note`` and
+``quantity`` only).
 """
 
 from __future__ import annotations
@@ -21,8 +22,8 @@ def check_row(row: dict) -> dict:
     missing = [k for k in COLUMNS if k not in row]
     if missing:
         raise ValueError(f"pairing row {row.get('quantity', row)!r}: missing keys {missing}")
-    if not isinstance(row["met"], bool):
-        raise ValueError(f"pairing row {row['quantity']!r}: met must be a bool, got {row['met']!r}")
+    if not (row["met"] is None or isinstance(row["met"], bool)):
+        raise ValueError(f"pairing row {row['quantity']!r}: met must be a bool or None, got {row['met']!r}")
     float(row["ratio"])
     return row
 
@@ -42,7 +43,7 @@ def markdown(rows: list[dict], header: dict[str, str]) -> str:
             notes.append(f"- {row['quantity']}: {row['note']}")
             continue
         cells = [str(row["quantity"]), str(row["ours"]), str(row["peer"]), format_ratio(float(row["ratio"]))]
-        cells += [str(row["target"]), "yes" if row["met"] else "no"]
+        cells += [str(row["target"]), "—" if row["met"] is None else "yes" if row["met"] else "no"]
         lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
     if notes:
         lines += ["", "Not run:", *notes]

@@ -36,6 +36,11 @@ def test_table_has_one_line_per_row_and_the_header_facts():
     assert "- bench_orbit: not importable (No module named 'heyoka')" in lines
 
 
+def test_an_information_row_shows_no_verdict():
+    text = markdown([dict(ROWS[0], target="— (per core)", met=None)], {})
+    assert "| XT + TX per user | 0.4 us | 1.6 us | 4× | — (per core) | — |" in text.splitlines()
+
+
 def test_malformed_rows_are_refused_by_name():
     with pytest.raises(ValueError, match="'broken'.*missing keys"):
         markdown([{"quantity": "broken", "ours": "1 s"}], {})
