@@ -68,6 +68,7 @@ use super::status::Status;
 use super::tx::RootRule;
 use crate::dd::DD;
 use crate::spacetime::{is_finite, sub, Vec4};
+use crate::worldline::check_span;
 
 /// Most usable satellites in view per user: C(64, 4) = 635376 tuples.
 pub const MAX_VISIBLE: usize = 64;
@@ -135,35 +136,56 @@ impl Selection {
 /// A usable satellite: its index, emission events and float64 screen data.
 struct Sat {
     index: usize,
+    tau: DD,
     xt: (Vec4, Vec4),
-    tx: Vec4,
+    /// The TX emission event (None: not evaluated yet, see `TxPoints`).
+    tx: Option<Vec4>,
     /// Unit line of sight toward the XT emission point (as `dop` forms it).
     e: [f64; 3],
     /// 1 / (u^0 + e . u).
     inv_f: f64,
-    /// TX emission event minus the true event, float64.
+    /// TX emission event minus the true event, float64 (with `tx` only).
     p: [f64; 4],
 }
 
-fn sat(index: usize, event: &Vec4, tau: DD, xt: &Lines, tx: &Lines) -> Option<Sat> {
+/// When the TX emission events are evaluated: for every usable satellite
+/// (`Eager`: MinDd screens with them), or only for the chosen tuple
+/// (`Lazy`: MaxJ and MinGdop score the XT events alone). A lazy choice
+/// whose TX evaluation fails is redone eagerly, so the two give the same
+/// selection (eager drops the satellites whose TX line fails to evaluate).
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum TxPoints {
+    Eager,
+    Lazy,
+}
+
+/// The TX emission event of satellite `index` at `tau` (None: evaluation failed or not finite).
+fn tx_point(index: usize, tau: DD, tx: &Lines) -> Option<Vec4> {
+    tx[index].position(tau).ok().filter(is_finite)
+}
+
+fn sat(index: usize, event: &Vec4, tau: DD, xt: &Lines, tx: &Lines, when: TxPoints) -> Option<Sat> {
     if !tau.is_finite() {
         return None;
     }
     let (x, u) = xt[index].event(tau).ok()?;
-    let g = tx[index].position(tau).ok()?;
-    if !is_finite(&x) || !is_finite(&u) || !is_finite(&g) {
+    if !is_finite(&x) || !is_finite(&u) {
         return None;
     }
+    let g = match when {
+        TxPoints::Eager => Some(tx_point(index, tau, tx)?),
+        TxPoints::Lazy => None,
+    };
     let d = sub(&x, event).map(|c| c.hi);
     let r = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
     let e = [d[1] / r, d[2] / r, d[3] / r];
     let uh = u.map(|c| c.hi);
     let inv_f = 1.0 / (uh[0] + e[0] * uh[1] + e[1] * uh[2] + e[2] * uh[3]);
-    let p = sub(&g, event).map(|c| c.hi);
+    let p = g.map_or([f64::NAN; 4], |g| sub(&g, event).map(|c| c.hi));
     if !(e.iter().all(|c| c.is_finite()) && inv_f.is_finite()) {
         return None;
     }
-    Some(Sat { index, xt: (x, u), tx: g, e, inv_f, p })
+    Some(Sat { index, tau, xt: (x, u), tx: g, e, inv_f, p })
 }
 
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -355,7 +377,8 @@ fn confirm(rule: Rule, event: &Vec4, s: [&Sat; 4], light: Option<&ShapiroLight>)
         Rule::MaxJ => -geometry(event, &s.map(|t| t.xt)).jacobian.abs(),
         Rule::MinGdop => dop(event, &s.map(|t| t.xt.0)).ok()?.gdop,
         Rule::MinDd => {
-            let fix = fix_on(Ok(s.map(|t| t.tx)), &RootRule::Nearest(*event), light);
+            let g = s.map(|t| t.tx.expect("MinDd evaluates the TX events eagerly"));
+            let fix = fix_on(Ok(g), &RootRule::Nearest(*event), light);
             delta(&fix.event, event).0.hi
         }
     };
@@ -445,14 +468,59 @@ fn consider(
 }
 
 /// Per (a, b, c) of the `MaxJ` screen: N = (e_b - e_a) x (e_c - e_a),
-/// N . e_a, inv_f_a inv_f_b inv_f_c and a bound on the screen |j| of every
-/// (a, b, c, d).
+/// N . e_a and inv_f_a inv_f_b inv_f_c.
 struct Triple {
-    t: [usize; 3],
     n: [f64; 3],
     n_a: f64,
     f: f64,
-    bound: f64,
+}
+
+impl Triple {
+    /// The triple a < b < c, its difference e_b - e_a and inv_f_a inv_f_b given.
+    fn of(sats: &[Sat], a: usize, ba: [f64; 3], fab: f64, c: usize) -> Triple {
+        let n = cross(ba, diff(sats[c].e, sats[a].e));
+        Triple { n, n_a: dot(n, sats[a].e), f: fab * sats[c].inv_f }
+    }
+
+    /// The screen value j of (a, b, c, d).
+    fn j(&self, d: &Sat) -> f64 {
+        (dot(self.n, d.e) - self.n_a) * (self.f * d.inv_f)
+    }
+}
+
+/// The screen value j of the ascending tuple t, as `max_j_first_round` forms it.
+fn screen_j(sats: &[Sat], t: [usize; 4]) -> f64 {
+    let [a, b, c, d] = t;
+    let ba = diff(sats[b].e, sats[a].e);
+    Triple::of(sats, a, ba, sats[a].inv_f * sats[b].inv_f, c).j(&sats[d])
+}
+
+/// A tuple with a large |J|, found greedily in O(V): the satellite nearest
+/// the user's zenith (its geocentric direction), the one farthest from it,
+/// the one that makes the largest triangle with both, the one that makes
+/// the largest screen |j| with the three. Ascending.
+fn seed_tuple(event: &Vec4, sats: &[Sat]) -> [usize; 4] {
+    let up = [event[1].hi, event[2].hi, event[3].hi];
+    let argmax = |score: &dyn Fn(&Sat) -> f64, taken: &[usize]| -> usize {
+        let mut best: Option<(f64, usize)> = None;
+        for (i, s) in sats.iter().enumerate() {
+            let v = score(s);
+            if !taken.contains(&i) && best.is_none_or(|(bv, _)| v > bv) {
+                best = Some((v, i));
+            }
+        }
+        best.map_or_else(|| (0..sats.len()).find(|i| !taken.contains(i)).unwrap_or(0), |b| b.1)
+    };
+    let a = argmax(&|s| dot(s.e, up), &[]);
+    let ea = sats[a].e;
+    let b = argmax(&|s| dot(diff(s.e, ea), diff(s.e, ea)), &[a]);
+    let ba = diff(sats[b].e, ea);
+    let c = argmax(&|s| dot(cross(ba, diff(s.e, ea)), cross(ba, diff(s.e, ea))), &[a, b]);
+    let n = cross(ba, diff(sats[c].e, ea));
+    let d = argmax(&|s| (dot(n, diff(s.e, ea)) * s.inv_f).abs(), &[a, b, c]);
+    let mut t = [a, b, c, d];
+    t.sort_unstable();
+    t
 }
 
 /// Round 1 of `best_tuple` for `MaxJ`, without the other rounds' bounds:
@@ -465,49 +533,32 @@ struct Triple {
 /// float64 error is of the same few eps |N| ~ 1e-15 as `d_det`'s, inside
 /// the margin of the module notes). The set lo <= T_0 does not depend on
 /// the order in which tuples are screened (nor do the confirmations, ties
-/// going to the smaller tuple), so the triples are screened from the one
-/// with the largest bound on down, and a triple whose bound B gives
-/// lo(B) > T (the running min of hi; lo decreases with |j|) is skipped
-/// whole: lo >= lo(B) > T >= T_0 for each of its tuples. Bound: |N . e_d -
-/// N . e_a| <= |N| + |N . e_a| for unit e_d, times 1 + 1e-12 for rounding.
+/// going to the smaller tuple). The running min T of hi starts at the hi
+/// of a greedy `seed_tuple` (a tuple's hi, computed as in the loop, so the
+/// final T is T_0), and whatever cannot reach T is skipped whole, its
+/// tuples having lo >= lo(B) > T >= T_0 (lo decreases with |j|):
+/// - a pair (a, b) whose bound B_ab on every triple's bound gives
+///   lo(B_ab) > T: |N| <= |e_b - e_a| |e_c - e_a| <= 2 |e_b - e_a| and
+///   |N . e_a| = |det(e_a, e_b, e_c)| <= |e_a x e_b|, so B_ab = (2 |e_b -
+///   e_a| + |e_a x e_b|) |inv_f_a inv_f_b| F^2 (1 + 1e-10), F the largest
+///   |inv_f| after b (the 1e-10 covers the float64 rounding of both);
+/// - a triple whose bound B on the screen |j| of every (a, b, c, d), d > c,
+///   gives lo(B) > T: |N . e_d - N . e_a| <= |N| + |N . e_a| for unit e_d,
+///   so B = (|N| + |N . e_a|) |f| F_c (1 + 1e-12 for rounding), F_c the
+///   largest |inv_f| after c.
 fn max_j_first_round(event: &Vec4, sats: &[Sat]) -> Option<[usize; 4]> {
-    let v = sats.len();
-    let mut max_f_after = vec![0.0f64; v + 1];
-    for i in (0..v).rev() {
-        max_f_after[i] = max_f_after[i + 1].max(sats[i].inv_f.abs());
-    }
-    let mut triples: Vec<Triple> = Vec::with_capacity(v * (v - 1) * (v - 2) / 6);
-    for a in 0..v {
-        for b in a + 1..v {
-            let ba = diff(sats[b].e, sats[a].e);
-            let fab = sats[a].inv_f * sats[b].inv_f;
-            for c in b + 1..v - 1 {
-                let n = cross(ba, diff(sats[c].e, sats[a].e));
-                let n_a = dot(n, sats[a].e);
-                let f = fab * sats[c].inv_f;
-                let bound = (dot(n, n).sqrt() + n_a.abs()) * (f.abs() * max_f_after[c + 1]) * (1.0 + 1e-12);
-                triples.push(Triple { t: [a, b, c], n, n_a, f, bound });
-            }
-        }
-    }
-    let top = (0..triples.len()).fold(0, |m, i| if triples[i].bound > triples[m].bound { i } else { m });
-    triples.swap(0, top);
-    let mut thr = f64::INFINITY;
+    let soa = Soa::of(sats);
+    let thr = max_j_interval(screen_j(sats, seed_tuple(event, sats))).1;
     let mut cands: Vec<(f64, [usize; 4])> = Vec::new();
-    for tr in &triples {
-        // a non-finite bound has lo = -inf: screened
-        if max_j_interval(tr.bound).0 > thr {
-            continue;
-        }
-        let [a, b, c] = tr.t;
-        for (d, sd) in sats.iter().enumerate().skip(c + 1) {
-            let (lo, hi) = max_j_interval((dot(tr.n, sd.e) - tr.n_a) * (tr.f * sd.inv_f));
-            thr = thr.min(hi);
-            if lo <= thr {
-                cands.push((lo, [a, b, c, d]));
-            }
-        }
-    }
+    #[cfg(target_arch = "x86_64")]
+    let thr = if crate::dd::cpu::has_avx2_fma() {
+        // SAFETY: the CPU has AVX2 (checked just above).
+        unsafe { scan_avx2(&soa, thr, &mut cands) }
+    } else {
+        scan(&soa, thr, &mut cands)
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let thr = scan(&soa, thr, &mut cands);
     let mut best = None;
     for &(lo, t) in &cands {
         if lo <= thr {
@@ -520,12 +571,118 @@ fn max_j_first_round(event: &Vec4, sats: &[Sat]) -> Option<[usize; 4]> {
     }
 }
 
-/// The chosen tuple's U-error (as `u_error`, from the given tau).
-fn finish(event: &Vec4, sats: &[Sat], t: [usize; 4], n_visible: usize, light: Option<&ShapiroLight>) -> Selection {
+/// The screen data of the usable satellites as arrays (unit vectors e,
+/// inv_f and the largest |inv_f| after each), for loops the compiler
+/// vectorises; the arithmetic is `Triple`'s, operation for operation.
+struct Soa {
+    v: usize,
+    e: [[f64; MAX_VISIBLE]; 3],
+    f: [f64; MAX_VISIBLE],
+    f_after: [f64; MAX_VISIBLE + 1],
+}
+
+impl Soa {
+    fn of(sats: &[Sat]) -> Soa {
+        let v = sats.len();
+        let mut soa = Soa { v, e: [[0.0; MAX_VISIBLE]; 3], f: [0.0; MAX_VISIBLE], f_after: [0.0; MAX_VISIBLE + 1] };
+        for (i, s) in sats.iter().enumerate() {
+            for k in 0..3 {
+                soa.e[k][i] = s.e[k];
+            }
+            soa.f[i] = s.inv_f;
+        }
+        for i in (0..v).rev() {
+            soa.f_after[i] = soa.f_after[i + 1].max(sats[i].inv_f.abs());
+        }
+        soa
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn scan_avx2(soa: &Soa, thr: f64, cands: &mut Vec<(f64, [usize; 4])>) -> f64 {
+    scan(soa, thr, cands)
+}
+
+/// The loops of `max_j_first_round` from the running min `thr`: pairs and
+/// triples that cannot reach it skipped, the tuples with lo <= the running
+/// min pushed to `cands`; returns the final min (T_0). Per pair (a, b) the
+/// triples (N, N . e_a, f, bound) of every c, then per triple kept the
+/// screen values j of every d, each a branch-free loop over arrays.
+#[inline(always)]
+fn scan(soa: &Soa, mut thr: f64, cands: &mut Vec<(f64, [usize; 4])>) -> f64 {
+    let (v, [ex, ey, ez], fi) = (soa.v, &soa.e, &soa.f);
+    let (mut n, mut na, mut ff, mut bd) =
+        ([[0.0; MAX_VISIBLE]; 3], [0.0; MAX_VISIBLE], [0.0; MAX_VISIBLE], [0.0; MAX_VISIBLE]);
+    let mut js = [0.0; MAX_VISIBLE];
+    for a in 0..v {
+        let ea = [ex[a], ey[a], ez[a]];
+        for b in a + 1..v.saturating_sub(2) {
+            let ba = diff([ex[b], ey[b], ez[b]], ea);
+            let fab = fi[a] * fi[b];
+            let f_max = soa.f_after[b + 1];
+            let ab = cross(ea, [ex[b], ey[b], ez[b]]);
+            let pair = (2.0 * dot(ba, ba).sqrt() + dot(ab, ab).sqrt()) * (fab.abs() * f_max * f_max) * (1.0 + 1e-10);
+            // a non-finite bound has lo = -inf: screened
+            if max_j_interval(pair).0 > thr {
+                continue;
+            }
+            for c in b + 1..v - 1 {
+                // Triple::of, and the triple's bound
+                let ca = [ex[c] - ea[0], ey[c] - ea[1], ez[c] - ea[2]];
+                let t = [ba[1] * ca[2] - ba[2] * ca[1], ba[2] * ca[0] - ba[0] * ca[2], ba[0] * ca[1] - ba[1] * ca[0]];
+                n[0][c] = t[0];
+                n[1][c] = t[1];
+                n[2][c] = t[2];
+                na[c] = t[0] * ea[0] + t[1] * ea[1] + t[2] * ea[2];
+                ff[c] = fab * fi[c];
+                let norm = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+                bd[c] = (norm + na[c].abs()) * (ff[c].abs() * soa.f_after[c + 1]) * (1.0 + 1e-12);
+            }
+            for c in b + 1..v - 1 {
+                if max_j_interval(bd[c]).0 > thr {
+                    continue;
+                }
+                let (t, nac, fc) = ([n[0][c], n[1][c], n[2][c]], na[c], ff[c]);
+                let js = &mut js[c + 1..v];
+                let (xs, ys, zs, fs) = (&ex[c + 1..v], &ey[c + 1..v], &ez[c + 1..v], &fi[c + 1..v]);
+                // the largest finite |j| (its hi is the least: hi decreases with |j|)
+                // (-1: none finite; a non-finite j has hi = +inf)
+                let mut top = -1.0f64;
+                for ((((j, x), y), z), f) in js.iter_mut().zip(xs).zip(ys).zip(zs).zip(fs) {
+                    // Triple::j
+                    *j = (t[0] * x + t[1] * y + t[2] * z - nac) * (fc * f);
+                    top = top.max(if j.is_finite() { j.abs() } else { -1.0 });
+                }
+                if top >= 0.0 {
+                    thr = thr.min(max_j_interval(top).1);
+                }
+                for (k, &j) in js.iter().enumerate() {
+                    let lo = max_j_interval(j).0;
+                    if lo <= thr {
+                        cands.push((lo, [a, b, c, c + 1 + k]));
+                    }
+                }
+            }
+        }
+    }
+    thr
+}
+
+/// The chosen tuple's U-error (as `u_error`, from the given tau), its TX
+/// emission events `g`.
+fn finish(
+    event: &Vec4,
+    sats: &[Sat],
+    t: [usize; 4],
+    g: [Vec4; 4],
+    n_visible: usize,
+    light: Option<&ShapiroLight>,
+) -> Selection {
     let s = t.map(|i| &sats[i]);
     let geo = geometry(event, &s.map(|x| x.xt));
     let gdop = dop(event, &s.map(|x| x.xt.0)).map_or(f64::NAN, |d| d.gdop);
-    let fix = fix_on(Ok(s.map(|x| x.tx)), &RootRule::Nearest(*event), light);
+    let fix = fix_on(Ok(g), &RootRule::Nearest(*event), light);
     let (dd, dt) = delta(&fix.event, event);
     Selection {
         chosen: s.map(|x| x.index as i32),
@@ -540,12 +697,26 @@ fn finish(event: &Vec4, sats: &[Sat], t: [usize; 4], n_visible: usize, light: Op
     }
 }
 
-/// Usable satellites in view: visible, finite tau, both lines evaluate.
-fn usable(event: &Vec4, tau: &[DD], visible: &[bool], xt: &Lines, tx: &Lines) -> Vec<Sat> {
+/// Usable satellites in view: visible, finite tau, the XT line evaluates
+/// (and, `Eager`, the TX line too).
+fn usable(event: &Vec4, tau: &[DD], visible: &[bool], xt: &Lines, tx: &Lines, when: TxPoints) -> Vec<Sat> {
     (0..tau.len().min(visible.len()).min(xt.len()).min(tx.len()))
         .filter(|&i| visible[i])
-        .filter_map(|i| sat(i, event, tau[i], xt, tx))
+        .filter_map(|i| sat(i, event, tau[i], xt, tx, when))
         .collect()
+}
+
+/// The TX emission events of tuple t: those evaluated already, the others
+/// now (None when one fails).
+fn tx_points(sats: &[Sat], t: [usize; 4], tx: &Lines) -> Option<[Vec4; 4]> {
+    let mut g = [[DD::NAN; 4]; 4];
+    for (k, &i) in t.iter().enumerate() {
+        g[k] = match sats[i].tx {
+            Some(x) => x,
+            None => tx_point(sats[i].index, sats[i].tau, tx)?,
+        };
+    }
+    Some(g)
 }
 
 /// One user: the best visible 4-tuple under `rule` and its U-error.
@@ -570,15 +741,51 @@ pub fn select_on(
     if !is_finite(event) {
         return Selection::none(Status::NotFinite, 0);
     }
-    let sats = usable(event, tau, visible, xt, tx);
+    if rule != Rule::MinDd {
+        let sats = usable(event, tau, visible, xt, tx, TxPoints::Lazy);
+        let v = sats.len();
+        if v < 4 {
+            // the eager set is a subset: too few as well
+            return Selection::none(Status::TooFewInView, v);
+        }
+        let t = best_tuple(rule, event, &sats, light);
+        if let Some(Some(g)) = t.map(|t| tx_points(&sats, t, tx)) {
+            // the eager set is this set less the satellites whose TX line
+            // fails; it holds the chosen four, so its best tuple is the same
+            // (ties go to the same smallest tuple). It is this whole set when
+            // every tau lies in its TX line's span (inside it evaluation
+            // fails only for a non-finite result), which also keeps n_visible
+            if sats.iter().all(|s| s.tx.is_some() || check_span(s.tau, tx[s.index].span()).is_ok()) {
+                return finish(event, &sats, t.expect("chosen"), g, v, light);
+            }
+        }
+    }
+    chosen_eagerly(event, tau, visible, (xt, tx), rule, light)
+}
+
+/// `select_on` with every usable satellite's TX event evaluated first.
+fn chosen_eagerly(
+    event: &Vec4,
+    tau: &[DD],
+    visible: &[bool],
+    (xt, tx): (&Lines, &Lines),
+    rule: Rule,
+    light: Option<&ShapiroLight>,
+) -> Selection {
+    let sats = usable(event, tau, visible, xt, tx, TxPoints::Eager);
     let v = sats.len();
     if v < 4 {
         return Selection::none(Status::TooFewInView, v);
     }
     match best_tuple(rule, event, &sats, light) {
-        Some(t) => finish(event, &sats, t, v, light),
+        Some(t) => finish(event, &sats, t, eager_points(&sats, t), v, light),
         None => Selection::none(no_tuple_status(rule, event, &sats, light), v),
     }
+}
+
+/// The TX emission events of tuple t of an eager set.
+fn eager_points(sats: &[Sat], t: [usize; 4]) -> [Vec4; 4] {
+    t.map(|i| sats[i].tx.expect("eager sets evaluate every TX event"))
 }
 
 /// Why no tuple is eligible: for `MinDd` the lexicographically first
@@ -587,7 +794,7 @@ fn no_tuple_status(rule: Rule, event: &Vec4, sats: &[Sat], light: Option<&Shapir
     match rule {
         Rule::MaxJ => Status::NotFinite,
         Rule::MinGdop => Status::RankDeficient,
-        Rule::MinDd => finish(event, sats, [0, 1, 2, 3], sats.len(), light).status,
+        Rule::MinDd => finish(event, sats, [0, 1, 2, 3], eager_points(sats, [0, 1, 2, 3]), sats.len(), light).status,
     }
 }
 
@@ -595,7 +802,7 @@ fn no_tuple_status(rule: Rule, event: &Vec4, sats: &[Sat], light: Option<&Shapir
 /// of the tests.
 #[cfg(test)]
 pub fn select_exhaustive(event: &Vec4, tau: &[DD], visible: &[bool], xt: &Lines, tx: &Lines, rule: Rule) -> Selection {
-    let sats = usable(event, tau, visible, xt, tx);
+    let sats = usable(event, tau, visible, xt, tx, TxPoints::Eager);
     let v = sats.len();
     if v < 4 {
         return Selection::none(Status::TooFewInView, v);
@@ -609,7 +816,7 @@ pub fn select_exhaustive(event: &Vec4, tau: &[DD], visible: &[bool], xt: &Lines,
         }
     });
     match best {
-        Some((_, t)) => finish(event, &sats, t, v, None),
+        Some((_, t)) => finish(event, &sats, t, eager_points(&sats, t), v, None),
         None => Selection::none(no_tuple_status(rule, event, &sats, None), v),
     }
 }
