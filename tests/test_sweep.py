@@ -6,7 +6,11 @@ Oracles:
 * the serial run (``--workers 0``, no Dask): a sweep on a LocalCluster, on a scheduler with
   two ``dask worker`` processes, with a worker killed mid-sweep, or interrupted and resumed,
   leaves a store whose every file has the serial store's bytes;
-* counting: world lines are integrated once per (epoch, case), not once per map.
+* counting: world lines are integrated once per (epoch, case), not once per map;
+* zarr itself: the chunks the store writes through the arrays' codecs are the bytes
+  ``zarr.Array.__setitem__`` writes and read back through ``__getitem__`` as written;
+* a worker that does not see the run's store returns the arrays (the driver writes them)
+  and one that does returns only the marker.
 
 Nside 4 and a handful of maps keep it fast; the LocalCluster and the external cluster are
 started once each.
@@ -401,3 +405,23 @@ def test_workers_that_do_not_see_the_store_send_their_maps_to_the_driver_which_w
         run = run_sweep(config, tmp_path / "driver.zarr", scheduler=c.scheduler_address)
     assert run.n_computed == config.n_maps() and run.compute_s > 0 and run.write_s > 0
     assert_same_store(tmp_path / "driver.zarr", serial_store)
+
+
+def test_store_without_the_direct_chunk_path_writes_through_zarr_and_reads_back_the_same_map(tmp_path, serial_store):
+    """Oracle: the serial store's values (written by the direct path), through zarr's own item access here."""
+    from rps_rs.sweep.store import prepare_store
+
+    config = parse_config(GRID)
+    store = prepare_store(tmp_path / "zarr-path.zarr", config)
+    store._files = {}  # as for arrays chunks.chunk_files does not cover (Zarr 2, a remote store, ...)
+    assert store._chunk_files() is None
+    ds, _, _ = open_dataset(serial_store)
+    spec = expand(config)[3]
+    arrays = {name: ds.sel(dict(spec.coords))[name].values for name in VARIABLES}
+    store.write_map(spec, arrays)
+    assert store.is_verified(spec)
+    marker = json.loads((store.path / MARKERS / f"{spec.key()}.json").read_text())
+    assert marker == json.loads((serial_store / MARKERS / f"{spec.key()}.json").read_text())
+    back, _, _ = open_dataset(store.path)
+    for name in VARIABLES:
+        assert back.sel(dict(spec.coords))[name].values.tobytes() == arrays[name].tobytes()
