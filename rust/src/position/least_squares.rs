@@ -189,7 +189,9 @@ impl Centre {
 
 /// J = rows (1, -n_A) factored by faer's column-pivoted QR, J P = Q R.
 pub(crate) struct Factored {
-    qr: ColPivQr<f64>,
+    /// faer's solver of the same J, for the steps that are not semi-normal
+    /// (None when `semi_normal`).
+    qr: Option<ColPivQr<f64>>,
     /// R (4 x 4, upper) and P's forward array: column j of J P is column
     /// `perm[j]` of J.
     r: [[f64; 4]; 4],
@@ -207,21 +209,35 @@ pub(crate) struct Factored {
 /// faer's Q^T r of a J factored at the iterate itself.
 const SEMI_NORMAL_TOL: f64 = 1e-6;
 
+/// J with rows (1, -n_A), column-major.
+fn jacobian(n: &[[f64; 3]]) -> Mat<f64> {
+    Mat::<f64>::from_fn(n.len(), 4, |a, k| if k == 0 { 1.0 } else { -n[a][k - 1] })
+}
+
 /// Factors J with rows (1, -n_A), or Err(RankDeficient) when it has
-/// rank < 4 (to `RANK_TOL`).
+/// rank < 4 (to `RANK_TOL`). faer's `qr_in_place` with the blocksize and
+/// parallelism `ColPivQr::new` uses (so R and P are its bits), into J's
+/// own storage: one allocation; faer's solver is built only for the steps
+/// that need it (not semi-normal).
 pub(crate) fn factor(n: &[[f64; 3]]) -> Result<Factored, Status> {
-    let jac = Mat::<f64>::from_fn(n.len(), 4, |a, k| if k == 0 { 1.0 } else { -n[a][k - 1] });
-    let qr = jac.col_piv_qr();
-    let rm = qr.compute_thin_r();
-    let (d0, d3) = (rm.read(0, 0).abs(), rm.read(3, 3).abs());
+    use faer::linalg::qr::col_pivoting::compute::{qr_in_place, recommended_blocksize};
+    let mut jac = jacobian(n);
+    let bs = recommended_blocksize::<f64>(n.len(), 4);
+    // the Householder factor: blocksize (<= 4) x 4
+    let mut hh = [0.0f64; 16];
+    let (mut fwd, mut inv) = ([0usize; 4], [0usize; 4]);
+    let hmat = faer::mat::from_column_major_slice_mut::<f64>(&mut hh[..bs * 4], bs, 4);
+    let stack = faer::dyn_stack::PodStack::new(&mut []);
+    qr_in_place(jac.as_mut(), hmat, &mut fwd, &mut inv, faer::get_global_parallelism(), stack, Default::default());
+    let (d0, d3) = (jac.read(0, 0).abs(), jac.read(3, 3).abs());
     #[allow(clippy::neg_cmp_op_on_partial_ord)] // a NaN diagonal counts as rank-deficient
     if !(d3 > RANK_TOL * d0) {
         return Err(Status::RankDeficient);
     }
-    let r: [[f64; 4]; 4] = std::array::from_fn(|i| std::array::from_fn(|j| if j >= i { rm.read(i, j) } else { 0.0 }));
-    let fwd = qr.col_permutation().arrays().0;
-    let perm = [fwd[0], fwd[1], fwd[2], fwd[3]];
-    Ok(Factored { semi_normal: d3 >= SEMI_NORMAL_TOL * d0, qr, r, perm })
+    let r: [[f64; 4]; 4] = std::array::from_fn(|i| std::array::from_fn(|j| if j >= i { jac.read(i, j) } else { 0.0 }));
+    let semi_normal = d3 >= SEMI_NORMAL_TOL * d0;
+    let qr = (!semi_normal).then(|| jacobian(n).col_piv_qr());
+    Ok(Factored { semi_normal, qr, r, perm: fwd })
 }
 
 /// The Gauss–Newton step for residuals r and unit vectors n at the
@@ -251,9 +267,10 @@ pub(crate) fn gn_step(f: &Factored, r: &[f64], n: &[[f64; 3]]) -> Result<[f64; 4
         }
         dx
     } else {
-        let mut rhs = Mat::<f64>::from_fn(r.len(), 1, |a, _| -r[a]);
-        f.qr.solve_lstsq_in_place(rhs.as_mut());
-        [rhs.read(0, 0), rhs.read(1, 0), rhs.read(2, 0), rhs.read(3, 0)]
+        match &f.qr {
+            Some(qr) => faer_solve(qr, r),
+            None => unreachable!("factor builds the solver when not semi-normal"),
+        }
     };
     if dx.iter().all(|v| v.is_finite()) {
         Ok(dx)
@@ -262,13 +279,37 @@ pub(crate) fn gn_step(f: &Factored, r: &[f64], n: &[[f64; 3]]) -> Result<[f64; 4
     }
 }
 
-/// The step by faer's least-squares solve alone (the oracle of the
-/// semi-normal step in the tests).
-#[cfg(test)]
-pub(crate) fn faer_step(f: &Factored, r: &[f64]) -> [f64; 4] {
+/// min |J dx + r| by faer's least-squares solve (Q^T r, then R).
+fn faer_solve(qr: &ColPivQr<f64>, r: &[f64]) -> [f64; 4] {
     let mut rhs = Mat::<f64>::from_fn(r.len(), 1, |a, _| -r[a]);
-    f.qr.solve_lstsq_in_place(rhs.as_mut());
+    qr.solve_lstsq_in_place(rhs.as_mut());
     [rhs.read(0, 0), rhs.read(1, 0), rhs.read(2, 0), rhs.read(3, 0)]
+}
+
+/// The step by faer's least-squares solve alone (the oracle of the
+/// semi-normal step in the tests), its J from the unit vectors `n`.
+#[cfg(test)]
+pub(crate) fn faer_step(n: &[[f64; 3]], r: &[f64]) -> [f64; 4] {
+    faer_solve(&jacobian(n).col_piv_qr(), r)
+}
+
+/// The R and P of `ColPivQr` itself (the oracle of `factor`'s in-place QR in the tests).
+#[cfg(test)]
+pub(crate) fn faer_r(n: &[[f64; 3]]) -> ([[f64; 4]; 4], [usize; 4]) {
+    let qr = jacobian(n).col_piv_qr();
+    let rm = qr.compute_thin_r();
+    let fwd = qr.col_permutation().arrays().0;
+    (
+        std::array::from_fn(|i| std::array::from_fn(|j| if j >= i { rm.read(i, j) } else { 0.0 })),
+        [fwd[0], fwd[1], fwd[2], fwd[3]],
+    )
+}
+
+impl Factored {
+    #[cfg(test)]
+    pub(crate) fn r_and_perm(&self) -> ([[f64; 4]; 4], [usize; 4]) {
+        (self.r, self.perm)
+    }
 }
 
 fn add_f64(x: &Vec4, dx: &[f64; 4], s: f64) -> Vec4 {
@@ -337,6 +378,14 @@ pub fn bancroft(g: &[Vec4]) -> Vec<Vec4> {
 fn start(g: &[Vec4], rule: &RootRule) -> Result<(Centre, Status), Status> {
     let loc = locate(&[g[0], g[1], g[2], g[3]]);
     if loc.base == Status::Ok && loc.admissible == [true, true] && !loc.double_root && g.len() > 4 {
+        // the root a float64 S tells apart for sure needs no double-double pass
+        let ([s0, b0], [s1, b1]) = (sum_sq_bound(&loc.roots[0], g), sum_sq_bound(&loc.roots[1], g));
+        if s0 + b0 < s1 - b1 {
+            return Ok((Centre::new(loc.roots[0], g), Status::Ok));
+        }
+        if s1 + b1 < s0 - b0 {
+            return Ok((Centre::new(loc.roots[1], g), Status::Ok));
+        }
         // the centres' residuals are those of `residuals`: S of each root
         let [c0, c1] = loc.roots.map(|x| Centre::new(x, g));
         let (s0, s1) = (sum_sq(&c0.r), sum_sq(&c1.r));
@@ -349,6 +398,26 @@ fn start(g: &[Vec4], rule: &RootRule) -> Result<(Centre, Status), Status> {
     }
     let (x, st) = start_event(g, &loc, rule)?;
     Ok((Centre::new(x, g), st))
+}
+
+/// S of the event x in float64 and a bound on its difference from
+/// `sum_sq` of the double-double residuals: with d = x - E_A rounded from
+/// double-double (1 ulp), r_A = d^0 - |d_vec| is within e_A = 4 eps (|d^0|
+/// + |d_vec|) of the double-double r_A, so each square is within 2 |r_A|
+/// e_A + e_A^2, and the two float64 sums of N squares round by <= N eps S
+/// each; the bound doubles all of that.
+fn sum_sq_bound(x: &Vec4, g: &[Vec4]) -> [f64; 2] {
+    const EPS: f64 = f64::EPSILON;
+    let (mut s, mut b) = (0.0, 0.0);
+    for ga in g {
+        let d = sub(x, ga).map(|c| c.hi);
+        let dist = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
+        let r = d[0] - dist;
+        let e = 4.0 * EPS * (d[0].abs() + dist);
+        s += r * r;
+        b += 2.0 * r.abs() * e + e * e;
+    }
+    [s, 2.0 * (b + 2.0 * g.len() as f64 * EPS * s)]
 }
 
 /// The start without two admissible roots to tell apart by S: TX's choice, or Bancroft.

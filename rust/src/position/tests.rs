@@ -787,7 +787,7 @@ fn semi_normal_step_equals_faers_least_squares_solve() {
     // semi-normal cut 1e6: the steps agree to 1e-9 relative (the semi-normal
     // error ~ kappa^2 eps; the step is a correction, so this only sets the
     // convergence rate)
-    use super::least_squares::{factor, faer_step, gn_step};
+    use super::least_squares::{factor, faer_r, faer_step, gn_step};
     let mut rng = Rng(41);
     let mut semi = 0;
     for i in 0..3000 {
@@ -802,7 +802,9 @@ fn semi_normal_step_equals_faers_least_squares_solve() {
             .collect();
         let r: Vec<f64> = (0..n).map(|_| rng.uniform(-1e3, 1e3)).collect();
         let Ok(f) = factor(&dirs) else { continue };
-        let (a, b) = (gn_step(&f, &r, &dirs).unwrap(), faer_step(&f, &r));
+        // factor's in-place QR has ColPivQr's bits
+        assert_eq!(f.r_and_perm(), faer_r(&dirs), "case {i}");
+        let (a, b) = (gn_step(&f, &r, &dirs).unwrap(), faer_step(&dirs, &r));
         let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let err = a.iter().zip(&b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
         assert!(err <= 1e-9 * scale, "case {i}: {a:?} vs {b:?}");
