@@ -401,11 +401,11 @@ fn start(g: &[Vec4], rule: &RootRule) -> Result<(Centre, Status), Status> {
 }
 
 /// S of the event x in float64 and a bound on its difference from
-/// `sum_sq` of the double-double residuals: with d = x - E_A rounded from
-/// double-double (1 ulp), r_A = d^0 - |d_vec| is within e_A = 4 eps (|d^0|
-/// + |d_vec|) of the double-double r_A, so each square is within 2 |r_A|
-/// e_A + e_A^2, and the two float64 sums of N squares round by <= N eps S
-/// each; the bound doubles all of that.
+/// `sum_sq` of the double-double residuals. With d = x - E_A rounded from
+/// double-double (1 ulp), r_A = d^0 - |d_vec| is within e_A = 4 eps
+/// (|d^0| + |d_vec|) of the double-double r_A, so each square is within
+/// 2 |r_A| e_A + e_A^2, and the two float64 sums of N squares round by at
+/// most N eps S each; the bound doubles all of that.
 fn sum_sq_bound(x: &Vec4, g: &[Vec4]) -> [f64; 2] {
     const EPS: f64 = f64::EPSILON;
     let (mut s, mut b) = (0.0, 0.0);
