@@ -140,6 +140,11 @@ def test_visible_equals_visibility_visible(mask):
     assert 0 < ref.visible.sum() < ref.visible.size or abs(mask) == 90.0
 
 
+def test_visible_of_no_receivers_keeps_the_shape():
+    r = receiver_events([], [], utc=["2018-12-13"], epoch="2018-12-13")
+    assert visible(r, np.zeros((0, 1, 5, 3)), mask_deg=10.0).shape == (0, 1, 5)
+
+
 def test_nan_inputs_are_not_visible_with_status_not_finite():
     r = receiver_events([0.0, 45.0], [0.0, 10.0], utc=["2018-12-13"], epoch="2018-12-13")
     sats = np.full((2, 1, 2, 3), 2.6e7)

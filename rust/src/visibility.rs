@@ -142,25 +142,37 @@ pub fn sight(rx: &Receiver, s_gcrs: [f64; 3], mask_deg: Option<f64>) -> Sight {
 
 /// Half-width of the band around the mask inside which `visible` takes the
 /// elevation by atan2 as `sight` does, degrees: outside it the sine test
-/// decides, whose float64 error (a few ulp of up / |d|, ~1e-14 degrees) is
-/// 1e7 times smaller.
+/// decides. Its float64 error, a few ulp of up / |d|, is an angle of ~ulp /
+/// cos(elevation): ~1e-14 degrees, 1e7 times smaller than the band, for
+/// masks up to `SINE_TEST_MAX_DEG`.
 pub const MASK_BAND_DEG: f64 = 1e-7;
+
+/// Masks beyond +-this many degrees are decided by atan2 alone: near the
+/// zenith or nadir the sine is flat, an ulp of it is 1e-5 degrees at
+/// 90 - 1e-5 degrees (cos ~2e-7), and 89.99 keeps the sine test's angle
+/// error below 1e-11 degrees.
+pub const SINE_TEST_MAX_DEG: f64 = 89.99;
 
 /// An elevation mask with the sines `visible` compares against.
 #[derive(Clone, Copy, Debug)]
 pub struct Mask {
     deg: f64,
-    /// sin(mask +- band), or None within the band of +-90 degrees (atan2 decides).
+    /// sin(mask +- band), or None beyond `SINE_TEST_MAX_DEG` (atan2 decides).
     sines: Option<(f64, f64)>,
 }
 
 impl Mask {
     pub fn new(deg: f64) -> Mask {
         let (hi, lo) = (deg + MASK_BAND_DEG, deg - MASK_BAND_DEG);
-        let sines = (hi < 90.0 && lo > -90.0).then(|| (hi.to_radians().sin(), lo.to_radians().sin()));
+        let sines = (deg.abs() <= SINE_TEST_MAX_DEG).then(|| (hi.to_radians().sin(), lo.to_radians().sin()));
         Mask { deg, sines }
     }
 }
+
+/// Distances |d| (m) the sine test takes: away from 0 (a point at the
+/// receiver, whose atan2(0, 0) elevation is 0) and from float64 overflow
+/// and underflow of the products; others go to atan2.
+const SINE_TEST_RANGE_M: (f64, f64) = (1e-100, 1e100);
 
 /// `sight(rx, s_gcrs, Some(mask)).visible`, the same bool, without the
 /// angles where the sine of the elevation (up / |d|) is clear of the mask
@@ -173,9 +185,11 @@ pub fn visible(rx: &Receiver, s_gcrs: [f64; 3], mask: &Mask) -> bool {
     }
     let s = rx.c2t * s_gcrs;
     let d = rx.enu * (s - rx.itrs);
-    let above = match mask.sines {
-        Some((sin_hi, _)) if d[2] >= sin_hi * d.norm() => true,
-        Some((_, sin_lo)) if d[2] < sin_lo * d.norm() => false,
+    let r = d.norm();
+    let sines = mask.sines.filter(|_| r > SINE_TEST_RANGE_M.0 && r < SINE_TEST_RANGE_M.1);
+    let above = match sines {
+        Some((sin_hi, _)) if d[2] >= sin_hi * r => true,
+        Some((_, sin_lo)) if d[2] < sin_lo * r => false,
         _ => d[2].atan2(d[0].hypot(d[1])).to_degrees() >= mask.deg,
     };
     above && segment_clears(&s, &rx.itrs, RECEIVER_TOL_M)
@@ -313,6 +327,20 @@ mod tests {
         }
         assert!(seen[0] > 5000 && seen[1] > 5000 && in_band > 3000, "{seen:?} {in_band}");
         let rx = equator_rx(0.0);
+        // the review's cases: a mask within 1e-6 degrees of the zenith, a
+        // point at the receiver, a distance beyond float64's squares
+        let cases = [
+            ([WGS84_A_M + 2e7, 0.2, 0.0], 90.0 - 5e-7),
+            ([WGS84_A_M + 2e7, 0.2, 0.0], 90.0 - 2e-7),
+            ([WGS84_A_M + 2e7, 1e-3, 0.0], 89.999),
+            ([WGS84_A_M, 0.0, 0.0], 10.0),
+            ([WGS84_A_M, 0.0, 0.0], -10.0),
+            ([1e160, 1e160, 0.0], 10.0),
+            ([-1e160, 1e160, 0.0], -10.0),
+        ];
+        for (s, m) in cases {
+            assert_eq!(visible(&rx, s, &Mask::new(m)), sight(&rx, s, Some(m)).visible, "{s:?} mask {m}");
+        }
         assert!(!visible(&rx, [f64::NAN, 0.0, 0.0], &Mask::new(0.0)));
         assert!(visible(&rx, [WGS84_A_M + 2e7, 0.0, 0.0], &Mask::new(90.0)));
     }

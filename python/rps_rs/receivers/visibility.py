@@ -237,7 +237,8 @@ def elevation_screen(receivers: ReceiverEvents, mask_deg: float, margin_deg: flo
 def _receiver_rows(receivers: ReceiverEvents) -> np.ndarray:
     """One row of 14 per receiver, (P, 14): ITRS position, geodetic latitude and longitude (rad), C2T."""
     p = int(np.prod(receivers.shape, dtype=np.int64))
-    return np.ascontiguousarray(np.concatenate([a.reshape(p, -1) for a in _receiver_arrays(receivers)], axis=1))
+    parts = _receiver_arrays(receivers)
+    return np.ascontiguousarray(np.concatenate([a.reshape(p, w) for a, w in zip(parts, (3, 2, 9))], axis=1))
 
 
 def _kernel_points(name: str, a, lead: tuple[int, ...]) -> np.ndarray:
@@ -254,8 +255,9 @@ def visible(
     """``visibility(receivers, emission, mask_deg=mask_deg).visible`` alone, the same bools, faster.
 
     The elevation is compared through its sine (up / distance) except within 1e-7 degrees of the
-    mask, where it is taken by atan2 exactly as :func:`visibility` does, and the occultation is
-    tested only above the mask; no angles are returned. Parameters, shapes and errors as
+    mask, for masks beyond +-89.99 degrees and for points at the receiver or at float64's extremes,
+    where it is taken by atan2 exactly as :func:`visibility` does; the occultation is tested only
+    above the mask; no angles are returned. Parameters, shapes and errors as
     :func:`visibility`; the result has shape P + (K,).
     """
     if not isinstance(receivers, ReceiverEvents):
@@ -266,6 +268,7 @@ def visible(
     check_execution(chunk, threads)
     lead = receivers.shape
     em = _kernel_points("emission", emission, lead)
+    k = np.shape(emission)[len(lead)]
     out = np.empty(em.shape[0], dtype=bool)
     _core.visible_kernel(_receiver_rows(receivers), em, out, m, chunk=chunk, threads=threads)
-    return out.reshape(lead + (-1,))
+    return out.reshape(lead + (k,))

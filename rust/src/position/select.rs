@@ -534,9 +534,12 @@ fn seed_tuple(event: &Vec4, sats: &[Sat]) -> [usize; 4] {
 /// the margin of the module notes). The set lo <= T_0 does not depend on
 /// the order in which tuples are screened (nor do the confirmations, ties
 /// going to the smaller tuple). The running min T of hi starts at the hi
-/// of a greedy `seed_tuple` (a tuple's hi, computed as in the loop, so the
-/// final T is T_0), and whatever cannot reach T is skipped whole, its
-/// tuples having lo >= lo(B) > T >= T_0 (lo decreases with |j|):
+/// of a greedy `seed_tuple` (a tuple's hi, computed as in the loop), and
+/// whatever cannot reach T is skipped whole, its tuples having lo at least
+/// lo(B) > T >= T_0 (lo decreases with |j|). The final T is T_0, or an ulp above
+/// it where |j| < ~1e-12 (there hi(|j|) = -|j| + 1e-9 |j| + 1e-12 is not
+/// monotone in float64): every tuple with lo <= T is confirmed and the
+/// answer must score <= T, so the choice is the same. Skipped whole:
 /// - a pair (a, b) whose bound B_ab on every triple's bound gives
 ///   lo(B_ab) > T: |N| <= |e_b - e_a| |e_c - e_a| <= 2 |e_b - e_a| and
 ///   |N . e_a| = |det(e_a, e_b, e_c)| <= |e_a x e_b|, so B_ab = (2 |e_b -
@@ -547,6 +550,10 @@ fn seed_tuple(event: &Vec4, sats: &[Sat]) -> [usize; 4] {
 ///   so B = (|N| + |N . e_a|) |f| F_c (1 + 1e-12 for rounding), F_c the
 ///   largest |inv_f| after c.
 fn max_j_first_round(event: &Vec4, sats: &[Sat]) -> Option<[usize; 4]> {
+    if sats.len() > MAX_VISIBLE {
+        // beyond the arrays of `Soa`: the full rounds decide
+        return None;
+    }
     let soa = Soa::of(sats);
     let thr = max_j_interval(screen_j(sats, seed_tuple(event, sats))).1;
     let mut cands: Vec<(f64, [usize; 4])> = Vec::new();
@@ -745,16 +752,17 @@ pub fn select_on(
         let sats = usable(event, tau, visible, xt, tx, TxPoints::Lazy);
         let v = sats.len();
         if v < 4 {
-            // the eager set is a subset: too few as well
-            return Selection::none(Status::TooFewInView, v);
+            // too few as well in the eager set (a subset), whose size n_visible reports
+            return chosen_eagerly(event, tau, visible, (xt, tx), rule, light);
         }
         let t = best_tuple(rule, event, &sats, light);
         if let Some(Some(g)) = t.map(|t| tx_points(&sats, t, tx)) {
             // the eager set is this set less the satellites whose TX line
             // fails; it holds the chosen four, so its best tuple is the same
-            // (ties go to the same smallest tuple). It is this whole set when
-            // every tau lies in its TX line's span (inside it evaluation
-            // fails only for a non-finite result), which also keeps n_visible
+            // (ties go to the same smallest tuple). It is this whole set, and
+            // n_visible the same, when every tau lies in its TX line's span:
+            // the lines of this crate evaluate to a finite event everywhere
+            // inside their span (`WorldLine::position`)
             if sats.iter().all(|s| s.tx.is_some() || check_span(s.tau, tx[s.index].span()).is_ok()) {
                 return finish(event, &sats, t.expect("chosen"), g, v, light);
             }

@@ -727,6 +727,33 @@ fn selection_equals_the_exhaustive_double_double_search() {
 }
 
 #[test]
+fn selection_with_tx_lines_that_fail_equals_the_exhaustive_search() {
+    // oracle: select_exhaustive (every TX event evaluated first, the failing
+    // satellites dropped): max-j and min-gdop evaluate TX lazily, so the
+    // chosen tuple, n_visible and every output must still have its bits when
+    // some TX lines end before the users' emission times (spans to 15 h;
+    // users at 5-25 h), including sets left with fewer than four
+    use super::select::{select, select_exhaustive, Rule};
+    let sats = [1, 2, 5, 8, 11, 14, 20, 23];
+    let (xl, tl) = (galileo(&sats), galileo_shifted(&sats, 700.0));
+    let end = |i: usize| if i.is_multiple_of(3) { 15.0 * 3600.0 * 299_792_458.0 } else { 1e20 };
+    let sp: Vec<Spanned> = tl.iter().enumerate().map(|(i, l)| Spanned(*l, (DD::ZERO, DD::from_f64(end(i))))).collect();
+    let xr: Vec<&dyn WorldLine> = xl.iter().map(|l| l as &dyn WorldLine).collect();
+    let tr: Vec<&dyn WorldLine> = sp.iter().map(|l| l as &dyn WorldLine).collect();
+    let (mut failed, mut too_few) = (0, 0);
+    for (ev, tau, vis) in selection_inputs(&xr, 300, 47) {
+        for rule in [Rule::MaxJ, Rule::MinGdop, Rule::MinDd] {
+            let (a, b) = (select(&ev, &tau, &vis, &xr, &tr, rule), select_exhaustive(&ev, &tau, &vis, &xr, &tr, rule));
+            assert_eq!(selection_bits(&a), selection_bits(&b), "{rule:?}: {a:?} vs {b:?}");
+            let usable = (0..sats.len()).filter(|&i| vis[i] && tau[i].is_finite()).count();
+            failed += (usize::from(a.n_visible) < usable) as usize;
+            too_few += (a.status == Status::TooFewInView && usable >= 4) as usize;
+        }
+    }
+    assert!(failed > 50 && too_few > 0, "failed {failed}, too few {too_few}");
+}
+
+#[test]
 fn selection_of_nan_tau_and_invisible_satellites_is_a_status() {
     use super::select::{select, Rule};
     let sats = [1, 2, 5, 8, 11];

@@ -64,7 +64,8 @@ pub trait WorldLine: Send + Sync {
 
     /// The event X(tau) alone (TX needs no four-velocity). The default
     /// drops U from `event`; a line with a cheaper positions-only
-    /// evaluation overrides it, with the same X.
+    /// evaluation overrides it, with the same X. Inside `span` it gives a
+    /// finite event (the selection's lazy TX evaluation relies on it).
     fn position(&self, tau: DD) -> Result<Vec4, EvalError> {
         self.event(tau).map(|(x, _)| x)
     }
