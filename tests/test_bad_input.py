@@ -955,6 +955,23 @@ CLI_ROWS = [
         r"key 'metric': unknown value 'schwarzschild'; allowed: paper, gcrs",
     ),
     (
+        "sweep-zonal-with-paper-metric",
+        lambda p: _sweep(p, SWEEP_OK + "zonal = 4\n"),
+        r"key 'zonal': zonal degree 4: the EGM2008 zonal terms are available with metric 'gcrs' only; allowed: "
+        r"an EGM2008 zonal degree 2\.\.6",
+    ),
+    (
+        "sweep-unknown-body",
+        lambda p: _sweep(p, SWEEP_OK + 'metric = "gcrs"\nbodies = ["venus", "pluto"]\n'),
+        r"key 'bodies': unknown body 'pluto': valid moon, sun, venus, mars, jupiter; allowed: a list of distinct "
+        r"bodies",
+    ),
+    (
+        "sweep-planet-with-paper-metric",
+        lambda p: _sweep(p, SWEEP_OK + 'bodies = ["mars"]\n'),
+        r"key 'bodies': body 'mars' enters the GCRS metric only",
+    ),
+    (
         "sweep-empty-grid",
         lambda p: _sweep(p, SWEEP_OK.replace("radius_km = [15000.0]", "radius_km = []")),
         r"key 'radius_km': empty list \(an empty grid\)",

@@ -331,6 +331,45 @@ def test_gcrs_metric_sweep_equals_rps_rs_map_with_metric_gcrs_bit_for_bit(tmp_pa
             assert got.dtype == ref.dtype and got.tobytes() == ref.tobytes(), (spec.label(), name)
 
 
+def test_zonal_and_bodies_keys_reach_the_maps_as_rps_rs_map_flags_bit_for_bit(tmp_path):
+    """Oracle: ``rps-rs map --metric gcrs --zonal 4 --bodies venus,jupiter`` of each map (a sphere map and
+    an in-view surface map); the keys are recorded only when not the defaults."""
+    sphere = {"t_hours": [2.0], "radius_km": [26000.0], "cases": ["all"], "satellites": [2, 5, 20, 23]}
+    surface = {
+        "t_hours": [2.0],
+        "surfaces": {"height_m": [0.0]},
+        "cases": ["all"],
+        "constellations": ["galileo-fs"],
+        "select": ["max-j"],
+    }
+    extra = {"nside": 2, "metric": "gcrs", "zonal": 4, "bodies": ["jupiter", "venus"]}
+    for n, grid in enumerate((sphere, surface)):
+        config = parse_config({**grid, **extra})
+        assert (config.zonal, config.bodies) == (4, ("venus", "jupiter"))  # the package's body order
+        assert {"zonal", "bodies"} <= set(parse_config({**grid, **extra}).canonical())
+        plain = parse_config({**grid, "nside": 2, "metric": "gcrs"}).canonical()
+        assert "zonal" not in plain and "bodies" not in plain  # old stores keep their fingerprint
+        out = tmp_path / f"s{n}.zarr"
+        run_sweep(config, out, workers=0)
+        ds, back, _ = open_dataset(out)
+        assert (back.zonal, back.bodies) == (4, ("venus", "jupiter"))
+        for spec in expand(config):
+            d = tmp_path / f"map{n}-{spec.key()}"
+            argv = spec.map_argv(config, d)
+            assert argv[argv.index("--zonal") + 1] == "4" and argv[argv.index("--bodies") + 1] == "venus,jupiter"
+            assert rps_main(argv) == 0
+            one = ds.sel(dict(spec.coords))
+            for name in VARIABLES:
+                ref, got = np.load(d / f"{name}.npy"), one[name].values
+                assert got.dtype == ref.dtype and got.tobytes() == ref.tobytes(), (spec.label(), name)
+    # the bodies reached the world lines: Jupiter and Venus move Delta_d
+    base = tmp_path / "base.zarr"
+    run_sweep(parse_config({**sphere, "nside": 2, "metric": "gcrs"}), base, workers=0)
+    ds0, _, _ = open_dataset(base)
+    ds1, _, _ = open_dataset(tmp_path / "s0.zarr")
+    assert ds0.delta_d_m.values.tobytes() != ds1.delta_d_m.values.tobytes()
+
+
 @pytest.mark.parametrize("grid", [GRID, SURFACE_GRID], ids=["sphere", "surface-select"])
 def test_chunks_written_by_the_store_are_the_bytes_zarr_setitem_writes_and_read_as_zarr_reads(tmp_path, grid):
     """Oracle: zarr itself (``Array.__setitem__`` into a twin store, ``Array.__getitem__`` of ours)."""

@@ -29,7 +29,13 @@ Keys (a contract, like the CLI flags; see ``rps-rs sweep --help`` and README.md)
     As ``rps-rs map`` (defaults 16, ``"paper"``, 50).
 ``metric``
     The metric of the perturbed world lines, as ``rps-rs map --metric``: ``"paper"`` (default)
-    or ``"gcrs"`` (zonal degree 2, no added bodies, as the flag's defaults).
+    or ``"gcrs"``.
+``zonal``
+    The EGM2008 zonal degree 2..6, as ``rps-rs map --zonal`` (default 2; above 2 with
+    ``metric = "gcrs"`` only).
+``bodies``
+    Bodies added to the case's, as ``rps-rs map --bodies``: a list from moon, sun, venus, mars,
+    jupiter (default none; the planets with ``metric = "gcrs"`` only).
 
 Every list is one axis of the grid: its values must be distinct and it must not
 be empty. Errors name the file, the key and the allowed values.
@@ -49,7 +55,7 @@ from ..maps.pipeline import CASES, DIRECTIONS, validate_cutoff_km, validate_radi
 from ..maps.users import validate_nside, validate_t_hours
 from ..positioning.in_view import RULES, validate_mask_deg
 from ..worldlines.ephemeris import PRESET_EPOCH_UTC, validate_epoch
-from ..worldlines.metric import METRICS
+from ..worldlines.metric import BODIES, MAX_ZONAL, METRICS, metric_choice
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -78,6 +84,9 @@ KEYS = {
     "direction": f"one of {', '.join(DIRECTIONS)}",
     "cutoff_km": "a positive number of km",
     "metric": f"one of {', '.join(METRICS)} (as rps-rs map --metric)",
+    "zonal": f"an EGM2008 zonal degree 2..{MAX_ZONAL}, above 2 with metric 'gcrs' only (as rps-rs map --zonal)",
+    "bodies": f"a list of distinct bodies from {', '.join(BODIES)}; the planets with metric 'gcrs' only "
+    "(as rps-rs map --bodies)",
 }
 _SURFACE_KEYS = {"height_m": "a non-empty list of distinct heights, m", "surface": "wgs84"}
 
@@ -103,6 +112,8 @@ class SweepConfig:
     direction: str
     cutoff_km: float
     metric: str = "paper"
+    zonal: int = 2
+    bodies: tuple = ()
 
     @property
     def in_view(self) -> bool:
@@ -125,11 +136,12 @@ class SweepConfig:
         return math.prod(len(v) for _, v in self.axes())
 
     def canonical(self) -> dict:
-        """The configuration as plain JSON values (lists, not tuples); the default metric is left out,
-        so stores made before the ``metric`` key existed keep their fingerprint."""
+        """The configuration as plain JSON values (lists, not tuples); the default metric, zonal degree
+        and bodies are left out, so stores made before those keys existed keep their fingerprint."""
         out = json.loads(json.dumps(asdict(self)))
-        if out["metric"] == "paper":
-            del out["metric"]
+        for key, default in (("metric", "paper"), ("zonal", 2), ("bodies", [])):
+            if out[key] == default:
+                del out[key]
         return out
 
     def fingerprint(self) -> str:
@@ -287,6 +299,7 @@ def parse_config(data: dict) -> SweepConfig:
     direction = _string("direction", DIRECTIONS)("direction", data.get("direction", "paper"))
     cutoff = _checked("cutoff_km", validate_cutoff_km)("cutoff_km", data.get("cutoff_km", 50.0))
     metric = _string("metric", METRICS)("metric", data.get("metric", "paper"))
+    zonal, bodies = _zonal_and_bodies(metric, data.get("zonal", 2), data.get("bodies", []))
     config = SweepConfig(
         epochs=epochs,
         t_hours=t_hours,
@@ -301,7 +314,28 @@ def parse_config(data: dict) -> SweepConfig:
         direction=direction,
         cutoff_km=float(cutoff),
         metric=metric,
+        zonal=zonal,
+        bodies=bodies,
     )
     if config.n_maps() > MAX_MAPS:
         raise ValueError(f"the grid holds {config.n_maps()} maps, more than {MAX_MAPS}")
     return config
+
+
+def _zonal_and_bodies(metric: str, zonal, bodies) -> tuple:
+    """The zonal degree and the added bodies (in the package's body order), checked with the metric."""
+    if isinstance(zonal, bool) or not isinstance(zonal, int):
+        raise _bad("zonal", f"{zonal!r} is not an integer")
+    try:
+        metric_choice(metric, zonal)
+    except ValueError as exc:
+        raise _bad("zonal", str(exc)) from None
+    if not isinstance(bodies, list):
+        raise _bad("bodies", f"{bodies!r} is not a list")
+    if not all(isinstance(b, str) for b in bodies):
+        raise _bad("bodies", f"{bodies!r} holds a value that is not a string")
+    try:
+        choice = metric_choice(metric, zonal, bodies)
+    except ValueError as exc:
+        raise _bad("bodies", str(exc)) from None
+    return int(zonal), tuple(choice.bodies)

@@ -49,6 +49,10 @@ class MapSpec:
         argv += ["--cutoff-km", repr(config.cutoff_km)]
         if config.metric != "paper":
             argv += ["--metric", config.metric]
+        if config.zonal != 2:
+            argv += ["--zonal", str(config.zonal)]
+        if config.bodies:
+            argv += ["--bodies", ",".join(config.bodies)]
         if config.satellites is not None:
             argv += ["--satellites", ",".join(str(s) for s in config.satellites)]
         if self.value("select") is not None:

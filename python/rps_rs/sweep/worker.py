@@ -107,7 +107,7 @@ def plan_map(config: SweepConfig, spec: MapSpec):
 def _plan(config: SweepConfig, spec: MapSpec):
     epoch, t_hours, case = spec.value("epoch"), spec.value("t_hours"), spec.value("case")
     if not config.in_view:
-        solvers = RealSolvers(epoch=epoch, metric=metric_choice(config.metric)).covering(
+        solvers = RealSolvers(epoch=epoch, metric=metric_choice(config.metric, config.zonal, config.bodies)).covering(
             t_hours, case
         )  # the span follows the request, as the CLI
         solvers.validate_t_hours(t_hours, case)
@@ -139,6 +139,8 @@ def _plan(config: SweepConfig, spec: MapSpec):
         satellites=",".join(str(s) for s in config.satellites or ()) if fixed else None,
         epoch=epoch,
         metric=config.metric,
+        zonal=config.zonal,
+        bodies=config.bodies,
     )
 
 
