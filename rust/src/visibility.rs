@@ -62,6 +62,18 @@ impl Receiver {
     fn finite(&self) -> bool {
         self.itrs.iter().chain(self.enu.iter()).chain(self.c2t.iter()).all(|v| v.is_finite())
     }
+
+    /// The point `s_gcrs` in the Earth-fixed frame, and its offset from the
+    /// receiver in the local east-north-up frame.
+    fn local(&self, s_gcrs: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+        let s = self.c2t * s_gcrs;
+        (s, self.enu * (s - self.itrs))
+    }
+}
+
+/// Elevation (degrees) of a local east-north-up offset `d`.
+fn elevation_deg(d: &Vector3<f64>) -> f64 {
+    d[2].atan2(d[0].hypot(d[1])).to_degrees()
 }
 
 /// Visibility of one emission point from one receiver.
@@ -125,11 +137,9 @@ pub fn sight(rx: &Receiver, s_gcrs: [f64; 3], mask_deg: Option<f64>) -> Sight {
     if !rx.finite() || !s_gcrs.iter().all(|v| v.is_finite()) {
         return NOT_FINITE;
     }
-    let s = rx.c2t * s_gcrs;
-    let d = rx.enu * (s - rx.itrs);
-    let (e, n, up) = (d[0], d[1], d[2]);
-    let elevation_deg = up.atan2(e.hypot(n)).to_degrees();
-    let az = e.atan2(n).to_degrees();
+    let (s, d) = rx.local(&s_gcrs);
+    let elevation_deg = elevation_deg(&d);
+    let az = d[0].atan2(d[1]).to_degrees();
     let azimuth_deg = if az < 0.0 { az + 360.0 } else { az };
     let clears = segment_clears(&s, &rx.itrs, RECEIVER_TOL_M);
     let visible = clears
@@ -183,14 +193,13 @@ pub fn visible(rx: &Receiver, s_gcrs: [f64; 3], mask: &Mask) -> bool {
     if !rx.finite() || !s_gcrs.iter().all(|v| v.is_finite()) {
         return false;
     }
-    let s = rx.c2t * s_gcrs;
-    let d = rx.enu * (s - rx.itrs);
+    let (s, d) = rx.local(&s_gcrs);
     let r = d.norm();
     let sines = mask.sines.filter(|_| r > SINE_TEST_RANGE_M.0 && r < SINE_TEST_RANGE_M.1);
     let above = match sines {
         Some((sin_hi, _)) if d[2] >= sin_hi * r => true,
         Some((_, sin_lo)) if d[2] < sin_lo * r => false,
-        _ => d[2].atan2(d[0].hypot(d[1])).to_degrees() >= mask.deg,
+        _ => elevation_deg(&d) >= mask.deg,
     };
     above && segment_clears(&s, &rx.itrs, RECEIVER_TOL_M)
 }

@@ -468,31 +468,25 @@ fn consider(
 }
 
 /// Per (a, b, c) of the `MaxJ` screen: N = (e_b - e_a) x (e_c - e_a),
-/// N . e_a and inv_f_a inv_f_b inv_f_c.
-struct Triple {
-    n: [f64; 3],
-    n_a: f64,
-    f: f64,
+/// N . e_a and f = inv_f_a inv_f_b inv_f_c, from e_a, e_c, the difference
+/// e_b - e_a and inv_f_a inv_f_b (the one formula of the seed and of `scan`).
+#[inline(always)]
+fn triple(ea: [f64; 3], ba: [f64; 3], fab: f64, ec: [f64; 3], fc: f64) -> ([f64; 3], f64, f64) {
+    let n = cross(ba, diff(ec, ea));
+    (n, dot(n, ea), fab * fc)
 }
 
-impl Triple {
-    /// The triple a < b < c, its difference e_b - e_a and inv_f_a inv_f_b given.
-    fn of(sats: &[Sat], a: usize, ba: [f64; 3], fab: f64, c: usize) -> Triple {
-        let n = cross(ba, diff(sats[c].e, sats[a].e));
-        Triple { n, n_a: dot(n, sats[a].e), f: fab * sats[c].inv_f }
-    }
-
-    /// The screen value j of (a, b, c, d).
-    fn j(&self, d: &Sat) -> f64 {
-        (dot(self.n, d.e) - self.n_a) * (self.f * d.inv_f)
-    }
+/// The screen value j of (a, b, c, d) from `triple`'s (N, N . e_a, f) and e_d, inv_f_d.
+#[inline(always)]
+fn screen_value(n: [f64; 3], n_a: f64, f: f64, ed: [f64; 3], fd: f64) -> f64 {
+    (dot(n, ed) - n_a) * (f * fd)
 }
 
-/// The screen value j of the ascending tuple t, as `max_j_first_round` forms it.
+/// The screen value j of the ascending tuple t, as `scan` forms it.
 fn screen_j(sats: &[Sat], t: [usize; 4]) -> f64 {
-    let [a, b, c, d] = t;
-    let ba = diff(sats[b].e, sats[a].e);
-    Triple::of(sats, a, ba, sats[a].inv_f * sats[b].inv_f, c).j(&sats[d])
+    let [a, b, c, d] = t.map(|i| &sats[i]);
+    let (n, n_a, f) = triple(a.e, diff(b.e, a.e), a.inv_f * b.inv_f, c.e, c.inv_f);
+    screen_value(n, n_a, f, d.e, d.inv_f)
 }
 
 /// A tuple with a large |J|, found greedily in O(V): the satellite nearest
@@ -580,7 +574,7 @@ fn max_j_first_round(event: &Vec4, sats: &[Sat]) -> Option<[usize; 4]> {
 
 /// The screen data of the usable satellites as arrays (unit vectors e,
 /// inv_f and the largest |inv_f| after each), for loops the compiler
-/// vectorises; the arithmetic is `Triple`'s, operation for operation.
+/// vectorises.
 struct Soa {
     v: usize,
     e: [[f64; MAX_VISIBLE]; 3],
@@ -635,16 +629,10 @@ fn scan(soa: &Soa, mut thr: f64, cands: &mut Vec<(f64, [usize; 4])>) -> f64 {
                 continue;
             }
             for c in b + 1..v - 1 {
-                // Triple::of, and the triple's bound
-                let ca = [ex[c] - ea[0], ey[c] - ea[1], ez[c] - ea[2]];
-                let t = [ba[1] * ca[2] - ba[2] * ca[1], ba[2] * ca[0] - ba[0] * ca[2], ba[0] * ca[1] - ba[1] * ca[0]];
-                n[0][c] = t[0];
-                n[1][c] = t[1];
-                n[2][c] = t[2];
-                na[c] = t[0] * ea[0] + t[1] * ea[1] + t[2] * ea[2];
-                ff[c] = fab * fi[c];
-                let norm = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
-                bd[c] = (norm + na[c].abs()) * (ff[c].abs() * soa.f_after[c + 1]) * (1.0 + 1e-12);
+                let (t, n_a, f) = triple(ea, ba, fab, [ex[c], ey[c], ez[c]], fi[c]);
+                (n[0][c], n[1][c], n[2][c], na[c], ff[c]) = (t[0], t[1], t[2], n_a, f);
+                // the triple's bound
+                bd[c] = (dot(t, t).sqrt() + n_a.abs()) * (f.abs() * soa.f_after[c + 1]) * (1.0 + 1e-12);
             }
             for c in b + 1..v - 1 {
                 if max_j_interval(bd[c]).0 > thr {
@@ -656,9 +644,8 @@ fn scan(soa: &Soa, mut thr: f64, cands: &mut Vec<(f64, [usize; 4])>) -> f64 {
                 // the largest finite |j| (its hi is the least: hi decreases with |j|)
                 // (-1: none finite; a non-finite j has hi = +inf)
                 let mut top = -1.0f64;
-                for ((((j, x), y), z), f) in js.iter_mut().zip(xs).zip(ys).zip(zs).zip(fs) {
-                    // Triple::j
-                    *j = (t[0] * x + t[1] * y + t[2] * z - nac) * (fc * f);
+                for ((((j, &x), &y), &z), &f) in js.iter_mut().zip(xs).zip(ys).zip(zs).zip(fs) {
+                    *j = screen_value(t, nac, fc, [x, y, z], f);
                     top = top.max(if j.is_finite() { j.abs() } else { -1.0 });
                 }
                 if top >= 0.0 {
@@ -755,8 +742,8 @@ pub fn select_on(
             // too few as well in the eager set (a subset), whose size n_visible reports
             return chosen_eagerly(event, tau, visible, (xt, tx), rule, light);
         }
-        let t = best_tuple(rule, event, &sats, light);
-        if let Some(Some(g)) = t.map(|t| tx_points(&sats, t, tx)) {
+        let chosen = best_tuple(rule, event, &sats, light);
+        if let Some((t, g)) = chosen.and_then(|t| Some((t, tx_points(&sats, t, tx)?))) {
             // the eager set is this set less the satellites whose TX line
             // fails; it holds the chosen four, so its best tuple is the same
             // (ties go to the same smallest tuple). It is this whole set, and
@@ -764,7 +751,7 @@ pub fn select_on(
             // the lines of this crate evaluate to a finite event everywhere
             // inside their span (`WorldLine::position`)
             if sats.iter().all(|s| s.tx.is_some() || check_span(s.tau, tx[s.index].span()).is_ok()) {
-                return finish(event, &sats, t.expect("chosen"), g, v, light);
+                return finish(event, &sats, t, g, v, light);
             }
         }
     }
