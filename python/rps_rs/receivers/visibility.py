@@ -132,13 +132,17 @@ def visibility(
     TypeError
         If ``receivers`` is not a ReceiverEvents.
     """
+    _check_receivers(receivers)
+    m = _mask(mask_deg)
+    em = _positions("emission", emission, receivers.shape)
+    return _run(*_receiver_arrays(receivers), em, m, chunk, threads, receivers.shape)
+
+
+def _check_receivers(receivers) -> None:
     if not isinstance(receivers, ReceiverEvents):
         raise TypeError(
             f"receivers: expected a ReceiverEvents (rps_rs.receiver_events), got {type(receivers).__name__}"
         )
-    m = _mask(mask_deg)
-    em = _positions("emission", emission, receivers.shape)
-    return _run(*_receiver_arrays(receivers), em, m, chunk, threads, receivers.shape)
 
 
 def _mask(mask_deg) -> float:
@@ -260,10 +264,7 @@ def visible(
     above the mask; no angles are returned. Parameters, shapes and errors as
     :func:`visibility`; the result has shape P + (K,).
     """
-    if not isinstance(receivers, ReceiverEvents):
-        raise TypeError(
-            f"receivers: expected a ReceiverEvents (rps_rs.receiver_events), got {type(receivers).__name__}"
-        )
+    _check_receivers(receivers)
     m = _mask(mask_deg)
     check_execution(chunk, threads)
     lead = receivers.shape

@@ -323,17 +323,15 @@ def parse_config(data: dict) -> SweepConfig:
 
 
 def _zonal_and_bodies(metric: str, zonal, bodies) -> tuple:
-    """The zonal degree and the added bodies (in the package's body order), checked with the metric."""
-    if isinstance(zonal, bool) or not isinstance(zonal, int):
-        raise _bad("zonal", f"{zonal!r} is not an integer")
+    """The zonal degree and the added bodies (in the package's body order), checked with the metric
+    by :func:`~rps_rs.worldlines.metric.metric_choice` (types included); ``bodies`` must be a list
+    (``metric_choice`` would also take a comma-separated string)."""
     try:
         metric_choice(metric, zonal)
     except ValueError as exc:
         raise _bad("zonal", str(exc)) from None
     if not isinstance(bodies, list):
         raise _bad("bodies", f"{bodies!r} is not a list")
-    if not all(isinstance(b, str) for b in bodies):
-        raise _bad("bodies", f"{bodies!r} holds a value that is not a string")
     try:
         choice = metric_choice(metric, zonal, bodies)
     except ValueError as exc:

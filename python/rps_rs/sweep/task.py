@@ -19,8 +19,8 @@ again (the same bytes) before it writes the marker.
 
 from __future__ import annotations
 
+import functools
 import time
-from collections import OrderedDict
 from pathlib import Path
 from typing import Optional
 
@@ -31,18 +31,11 @@ from .worker import compute_map
 
 __all__ = ["map_task"]
 
-_STORES: OrderedDict = OrderedDict()  # (path, token) -> SweepStore, so a worker opens each run's store once
-_MAX_STORES = 4
 
-
+@functools.lru_cache(maxsize=4)
 def _store(config: SweepConfig, path: str, token: str) -> SweepStore:
-    key = (path, token)
-    store = _STORES.get(key)
-    if store is None:
-        store = _STORES[key] = SweepStore(Path(path), config)
-        while len(_STORES) > _MAX_STORES:
-            _STORES.popitem(last=False)
-    return store
+    """This run's store, opened once per worker process and run."""
+    return SweepStore(Path(path), config)
 
 
 def map_task(config: SweepConfig, spec: MapSpec, lines, path: Optional[str], token: Optional[str]) -> dict:
@@ -66,8 +59,7 @@ def map_task(config: SweepConfig, spec: MapSpec, lines, path: Optional[str], tok
     t0 = time.perf_counter()
     arrays = compute_map(config, spec, lines)
     t1 = time.perf_counter()
-    store = None if path is None or token is None else _store(config, path, token)
-    if store is None or token is None or not store.in_run(token):
+    if path is None or token is None or not (store := _store(config, path, token)).in_run(token):
         return {"arrays": arrays, "compute_s": t1 - t0, "write_s": 0.0}
     marker = store.write_map(spec, arrays, run=token)
     return {"marker": marker, "compute_s": t1 - t0, "write_s": time.perf_counter() - t1}
