@@ -464,3 +464,47 @@ def test_store_without_the_direct_chunk_path_writes_through_zarr_and_reads_back_
     back, _, _ = open_dataset(store.path)
     for name in VARIABLES:
         assert back.sel(dict(spec.coords))[name].values.tobytes() == arrays[name].tobytes()
+
+
+@pytest.mark.parametrize("n_workers", [1, 2, 3, 8, 1000])
+def test_batches_hold_every_map_once_one_world_line_key_each_in_the_grids_order(config, n_workers):
+    """Oracle: the grid itself (every map once, keys never mixed, order kept within a key) and the size rule."""
+    from rps_rs.sweep.runner import MAX_MAPS_PER_TASK, TASKS_PER_WORKER, batches
+
+    pending = [(spec, worker.plan_map(config, spec)) for spec in expand(config)]
+    tasks = batches(pending, n_workers)
+    flat = [spec.key() for task in tasks for spec, _ in task]
+    assert sorted(flat) == sorted(spec.key() for spec, _ in pending) and len(set(flat)) == len(flat)
+    left = len(pending)
+    for task in tasks:
+        assert len({plan.worldlines_key() for _, plan in task}) == 1
+        cap = max(1, min(MAX_MAPS_PER_TASK, -(-left // (TASKS_PER_WORKER * n_workers))))
+        assert 1 <= len(task) <= cap
+        left -= len(task)
+        order = [s.key() for s, _ in pending if s.key() in {t.key() for t, _ in task}]
+        assert [s.key() for s, _ in task] == order
+    assert batches([], n_workers) == []
+
+
+def test_new_store_created_while_the_first_maps_compute_and_an_emptied_directory_equal_the_serial_store(
+    tmp_path, serial_store, config
+):
+    """Oracle: the serial store, bit for bit: a new store (created after the tasks were submitted), an
+    existing empty directory, and an existing store resumed after its maps' markers were removed."""
+    import shutil
+
+    from distributed import LocalCluster
+
+    (tmp_path / "empty.zarr").mkdir()
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=False, protocol="tcp", dashboard_address=None) as c:
+        for name in ("new.zarr", "empty.zarr"):
+            run = run_sweep(config, tmp_path / name, scheduler=c.scheduler_address)
+            assert run.n_computed == config.n_maps() and run.n_skipped == 0
+            assert_same_store(tmp_path / name, serial_store)
+        resumed = tmp_path / "resumed.zarr"
+        shutil.copytree(serial_store, resumed)
+        for spec in expand(config)[::2]:
+            (resumed / MARKERS / f"{spec.key()}.json").unlink()
+        run = run_sweep(config, resumed, scheduler=c.scheduler_address)
+        assert run.n_computed == (config.n_maps() + 1) // 2 and run.n_skipped == config.n_maps() // 2
+    assert_same_store(resumed, serial_store)

@@ -10,7 +10,10 @@ the workers whose maps need them; each map is one task
 sees the store (its machine or a shared file system), writes its chunks,
 reads them back, verifies them and writes the marker last, returning only
 the marker; a worker that does not see the store returns the arrays and this
-process writes them. The store and its metadata are created here before any
+process writes them. Maps of one world-line key go to the workers in batches
+(:func:`batches`: a few tasks per worker, so that Dask's cost per task is paid
+per batch while the workers stay evenly loaded); every map is still its own
+chunk and marker. The store and its metadata are created here before any
 task. Dask retries a map whose worker died (``retries``); a map counts only
 once its marker verifies, so Ctrl-C or a killed process leaves a store that a
 rerun completes.
@@ -30,16 +33,30 @@ from ..errors import ClusterError, OutputError
 from ..io import outputs
 from .config import SweepConfig
 from .grid import expand
-from .store import prepare_store
-from .task import map_task
+from .store import new_token, prepare_store
+from .task import maps_task
 from .worker import compute_map, plan_map, worldlines_of
 
-__all__ = ["SweepRun", "run_sweep", "check_target", "validate_scheduler", "CONNECT_TIMEOUT_S", "RETRIES"]
+__all__ = [
+    "SweepRun",
+    "run_sweep",
+    "batches",
+    "check_target",
+    "validate_scheduler",
+    "CONNECT_TIMEOUT_S",
+    "RETRIES",
+    "TASKS_PER_WORKER",
+    "MAX_MAPS_PER_TASK",
+]
 
 #: Seconds to wait for a scheduler before giving up.
 CONNECT_TIMEOUT_S = 10.0
 #: Times Dask reruns a map whose worker died or failed.
 RETRIES = 3
+#: Guides the maps per task (:func:`batches`): a task takes 1 / (TASKS_PER_WORKER * workers) of the maps left.
+TASKS_PER_WORKER = 2
+#: Maps in one task at most (a worker that dies loses at most this many maps' work).
+MAX_MAPS_PER_TASK = 8
 _ADDRESS = re.compile(r"^(tcp|tls)://[^\s:/]+:\d{1,5}$")
 
 
@@ -223,13 +240,11 @@ def run_sweep(
         dashboard = None if client is None else _dashboard(client)
         if dashboard is not None and on_dashboard is not None:
             on_dashboard(dashboard)
-        store = prepare_store(out, config, overwrite=overwrite)
-        done = store.verified_done(specs)
-        pending = [s for s in specs if s.key() not in done]
-        if on_progress is not None:
-            on_progress(0, len(pending))
-        n_sets = len({plans[s.key()].worldlines_key() for s in pending})
         if client is None:
+            store = prepare_store(out, config, overwrite=overwrite)
+            pending = _pending(store, specs)
+            if on_progress is not None:
+                on_progress(0, len(pending))
             for i, spec in enumerate(pending, 1):
                 t = time.perf_counter()
                 arrays = compute_map(config, spec)
@@ -240,94 +255,170 @@ def run_sweep(
                 if on_progress is not None:
                     on_progress(i, len(pending))
         else:
-            times[:] = _distributed(client, config, store, [(s, plans[s.key()]) for s in pending], on_progress)
+            store, pending, times[:] = _distributed(client, config, (out, overwrite), specs, plans, on_progress)
     finally:
         if client is not None:
             client.close()
         if cluster is not None:
             cluster.close()
+    n_sets = len({plans[s.key()].worldlines_key() for s in pending})
     n_skipped = len(specs) - len(pending)
     wall_s = time.perf_counter() - t0
     return SweepRun(store.path, len(specs), len(pending), n_skipped, n_sets, dashboard, wall_s, *times)
 
 
-def _distributed(client, config: SweepConfig, store, pending, on_progress) -> list:
-    """Run the pending maps on the cluster; [compute_s, write_s] summed over them."""
-    token = store.begin_run()
+def batches(pending: list, n_workers: int) -> list:
+    """The ``(spec, plan)`` pairs of ``pending`` in tasks, in the order they are submitted (and run).
+
+    Each task holds maps of one world-line key, in the order of ``pending`` (keys in order of first
+    appearance). Its size is guided by the maps left: ``ceil(left / (TASKS_PER_WORKER * n_workers))``,
+    at most :data:`MAX_MAPS_PER_TASK`, so that the first tasks are long (Dask's cost per task paid
+    rarely) and the last ones single maps (the workers finish together). Only the scheduling depends on
+    it, never a result.
+    """
+    by_key: dict = {}
+    for pair in pending:
+        by_key.setdefault(pair[1].worldlines_key(), []).append(pair)
+    left, out = len(pending), []
+    for maps in by_key.values():
+        i = 0
+        while i < len(maps):
+            size = max(1, min(MAX_MAPS_PER_TASK, -(-left // (TASKS_PER_WORKER * max(1, n_workers)))))
+            out.append(maps[i : i + size])
+            i += len(out[-1])
+            left -= len(out[-1])
+    return out
+
+
+def _n_workers(client) -> int:
     try:
-        return _submit_all(client, config, store, token, pending, on_progress)
+        return len(client.scheduler_info().get("workers", {}))
+    except Exception:  # only the batch size depends on it
+        return 1
+
+
+def _pending(store, specs) -> list:
+    """The maps of ``specs`` that ``store`` does not hold verified."""
+    done = store.verified_done(specs)
+    return [s for s in specs if s.key() not in done]
+
+
+def _is_new(out) -> bool:
+    """True if ``out`` does not exist or is an empty directory: the store is created, every map pending."""
+    p = Path(out)
+    return not p.exists() or (p.is_dir() and not any(p.iterdir()))
+
+
+def _distributed(client, config: SweepConfig, target, specs, plans, on_progress):
+    """Run the maps not yet done on the cluster: (store, the maps computed, [compute_s, write_s] summed).
+
+    A new store is created while the first maps compute (their tasks are submitted first; a worker
+    writes only after the Dask event ``rps-run-<token>`` says the store and the run's token file
+    exist); an existing one is opened and verified first, since it decides which maps are pending.
+    """
+    from distributed import Event
+
+    out, overwrite = target
+    store = None if _is_new(out) else prepare_store(out, config, overwrite=overwrite)
+    pending = list(specs) if store is None else _pending(store, specs)
+    if on_progress is not None:
+        on_progress(0, len(pending))
+    token = new_token()
+    ready = Event(f"rps-run-{token}", client=client)
+    run = _Run(client, config, str(Path(out)), token, ready.name)
+    try:
+        try:
+            run.submit_all([(s, plans[s.key()]) for s in pending])
+            if store is None:
+                store = prepare_store(out, config, overwrite=overwrite)
+            store.begin_run(token)
+        finally:
+            ready.set()  # the waiting workers go on: they write if they see the token file, else return the arrays
+        return store, pending, run.collect(store, len(pending), on_progress)
     finally:
-        store.end_run(token)
+        run.cancel()
+        if store is not None:
+            store.end_run(token)
 
 
-def _submit_all(client, config: SweepConfig, store, token: str, pending, on_progress) -> list:
-    from distributed import as_completed
+class _Run:
+    """One run's tasks on the cluster: the world lines of each key, the maps in batches, their results."""
 
-    shared = client.scatter(config, broadcast=True)  # one copy per worker, not one per map
-    prefix = f"rps-{config.fingerprint()[:12]}"
-    lines: dict = {}  # world-line key -> [future, maps still needing it, plan, submissions]
-    by_key: dict = {}  # map task key -> (spec, world-line key, priority, attempt)
-    futures: list = []
+    def __init__(self, client, config: SweepConfig, path: str, token: str, ready: str):
+        self.client, self.config, self.path, self.token, self.ready = client, config, path, token, ready
+        self.shared = client.scatter(config, broadcast=True)  # one copy per worker, not one per map
+        self.prefix = f"rps-{config.fingerprint()[:12]}"
+        self.lines: dict = {}  # world-line key -> [future, tasks still needing it, plan, submissions]
+        self.by_key: dict = {}  # task key -> (its (spec, plan) batch, priority, attempt)
+        self.futures: list = []
 
-    def lines_future(wl_key, plan):
-        entry = lines.get(wl_key)
+    def lines_future(self, plan):
+        entry = self.lines.get(plan.worldlines_key())
         if entry is None:
-            entry = lines[wl_key] = [None, 0, plan, 0]
+            entry = self.lines[plan.worldlines_key()] = [None, 0, plan, 0]
         if entry[0] is None or entry[0].status in ("cancelled", "lost", "error"):
             # one integration per key; Dask ships its result to every worker whose maps need it
-            entry[0] = client.submit(
-                worldlines_of, plan, key=f"{prefix}-lines-{len(lines)}-{entry[3]}", pure=False, retries=RETRIES
-            )
+            key = f"{self.prefix}-lines-{len(self.lines)}-{entry[3]}"
+            entry[0] = self.client.submit(worldlines_of, plan, key=key, pure=False, retries=RETRIES)
             entry[3] += 1
         return entry[0]
 
-    def submit(spec, plan, priority: int, attempt: int):
-        wl_key = plan.worldlines_key()
-        f = client.submit(
-            map_task,
-            shared,
-            spec,
-            lines_future(wl_key, plan),
-            str(store.path),
-            token,
-            key=f"{prefix}-map-{spec.key()}-{attempt}",
+    def submit(self, batch: list, priority: int, attempt: int):
+        specs = tuple(spec for spec, _ in batch)
+        f = self.client.submit(
+            maps_task,
+            self.shared,
+            specs,
+            self.lines_future(batch[0][1]),
+            self.path,
+            self.token,
+            self.ready,
+            key=f"{self.prefix}-maps-{specs[0].key()}-{len(specs)}-{attempt}",
             pure=False,
             retries=RETRIES,
             priority=priority,
         )
-        by_key[f.key] = (spec, plan, priority, attempt)
-        futures.append(f)
+        self.by_key[f.key] = (batch, priority, attempt)
+        self.futures.append(f)
         return f
 
-    for i, (spec, plan) in enumerate(pending):
-        submit(spec, plan, -i, 0)
-        lines[plan.worldlines_key()][1] += 1
-    done = 0
-    times = [0.0, 0.0]
-    try:
-        results = as_completed(list(futures), with_results=True)
+    def submit_all(self, pending: list) -> None:
+        for i, batch in enumerate(batches(pending, _n_workers(self.client))):
+            self.submit(batch, -i, 0)
+            self.lines[batch[0][1].worldlines_key()][1] += 1
+
+    def collect(self, store, n_pending: int, on_progress) -> list:
+        """Wait for every batch (resubmitting one the scheduler cancelled); [compute_s, write_s] summed."""
+        from distributed import as_completed
+
+        done = 0
+        times = [0.0, 0.0]
+        results = as_completed(list(self.futures), with_results=True)
         for future, result in results:
-            spec, plan, priority, attempt = by_key.pop(future.key)
+            batch, priority, attempt = self.by_key.pop(future.key)
             if isinstance(result, BaseException):
                 # cancelled by the scheduler (e.g. its world lines were lost with a worker): submit again
                 if attempt >= RETRIES:
-                    raise ClusterError(f"map {spec.label()} failed {attempt + 1} times on the cluster: {result!r}")
-                results.add(submit(spec, plan, priority, attempt + 1))
+                    label = batch[0][0].label()
+                    raise ClusterError(f"map {label} failed {attempt + 1} times on the cluster: {result!r}")
+                results.add(self.submit(batch, priority, attempt + 1))
                 continue
-            times[0] += result["compute_s"]
-            times[1] += result["write_s"]
-            if "arrays" in result:  # a worker that does not see the store: written here
-                t = time.perf_counter()
-                store.write_map(spec, result["arrays"])
-                times[1] += time.perf_counter() - t
+            for (spec, _), one in zip(batch, result):
+                times[0] += one["compute_s"]
+                times[1] += one["write_s"]
+                if "arrays" in one:  # a worker that does not see the store: written here
+                    t = time.perf_counter()
+                    store.write_map(spec, one["arrays"])
+                    times[1] += time.perf_counter() - t
             future.release()
-            done += 1
-            entry = lines[plan.worldlines_key()]
+            done += len(batch)
+            entry = self.lines[batch[0][1].worldlines_key()]
             entry[1] -= 1
             if entry[1] == 0:
                 entry[0].release()  # no map needs these world lines any more
             if on_progress is not None:
-                on_progress(done, len(pending))
-    finally:
-        client.cancel(futures + [e[0] for e in lines.values() if e[0] is not None])
-    return times
+                on_progress(done, n_pending)
+        return times
+
+    def cancel(self) -> None:
+        self.client.cancel(self.futures + [e[0] for e in self.lines.values() if e[0] is not None])

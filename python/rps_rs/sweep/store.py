@@ -43,7 +43,7 @@ from .config import SweepConfig
 from .grid import MapSpec
 from .worker import IN_VIEW_VARIABLES, VARIABLES
 
-__all__ = ["SweepStore", "prepare_store", "open_dataset", "MARKERS", "digest"]
+__all__ = ["SweepStore", "prepare_store", "open_dataset", "new_token", "MARKERS", "digest"]
 
 #: The markers' directory inside the store.
 MARKERS = "rps-sweep-done"
@@ -59,6 +59,11 @@ def digest(values: np.ndarray) -> str:
     h = hashlib.sha256(f"{a.dtype.str}{a.shape}".encode())
     h.update(a.tobytes())
     return h.hexdigest()
+
+
+def new_token() -> str:
+    """A run's token: 16 random hex digits."""
+    return secrets.token_hex(8)
 
 
 def _variables(config: SweepConfig) -> dict:
@@ -284,14 +289,15 @@ class SweepStore:
         chunk = (*spec.index, *(0,) * (len(f.shape) - len(spec.index)))
         return f.read(chunk).reshape(f.shape[len(spec.index) :])
 
-    def begin_run(self) -> str:
-        """Mark the store as in use by a run: a token file ``rps-sweep-done/.run-<token>``; returns the token.
+    def begin_run(self, token: str | None = None) -> str:
+        """Mark the store as in use by a run: a token file ``rps-sweep-done/.run-<token>`` (``token``: one of
+        :func:`new_token`, None: a new one); returns the token.
 
         A worker writes into the store only while it sees this file (:meth:`in_run`): so a worker on
         another machine, or one still busy after the run ended (or after ``--overwrite`` replaced the
         store), never writes a chunk or marker there.
         """
-        token = secrets.token_hex(8)
+        token = new_token() if token is None else token
         self._run_file(token).touch(exist_ok=False)
         return token
 

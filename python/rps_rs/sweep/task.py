@@ -12,6 +12,12 @@ on a shared file system, false for workers on other machines without one
 (or a different directory of the same name there). Those return the arrays,
 and the driver writes them, as before workers wrote.
 
+:func:`maps_task` runs several maps of one world-line key in one task, one after
+the other: Dask's cost per task (scheduling, the result's round trip, the
+driver's bookkeeping, ~4 ms of the driver's CPU on the cores the workers share
+on one machine) is then paid once for the batch. The maps and their chunks are
+those of one task per map.
+
 Every map's chunks are distinct, so workers never write the same chunk, except
 a task Dask reruns after its worker died: the rerun writes the chunks whole
 again (the same bytes) before it writes the marker.
@@ -29,7 +35,7 @@ from .grid import MapSpec
 from .store import SweepStore
 from .worker import compute_map
 
-__all__ = ["map_task"]
+__all__ = ["map_task", "maps_task"]
 
 
 @functools.lru_cache(maxsize=4)
@@ -38,7 +44,9 @@ def _store(config: SweepConfig, path: str, token: str) -> SweepStore:
     return SweepStore(Path(path), config)
 
 
-def map_task(config: SweepConfig, spec: MapSpec, lines, path: Optional[str], token: Optional[str]) -> dict:
+def map_task(
+    config: SweepConfig, spec: MapSpec, lines, path: Optional[str], token: Optional[str], ready: Optional[str] = None
+) -> dict:
     """Compute one map; write and mark it here if this process sees the run's store.
 
     Parameters
@@ -49,6 +57,8 @@ def map_task(config: SweepConfig, spec: MapSpec, lines, path: Optional[str], tok
         The store as the driver names it (None: never write here).
     token : str or None
         The run's token (:meth:`SweepStore.begin_run`).
+    ready : str or None
+        The name of the Dask event that says the store exists (see :func:`maps_task`).
 
     Returns
     -------
@@ -59,7 +69,35 @@ def map_task(config: SweepConfig, spec: MapSpec, lines, path: Optional[str], tok
     t0 = time.perf_counter()
     arrays = compute_map(config, spec, lines)
     t1 = time.perf_counter()
+    if ready is not None:
+        _wait_ready(ready)
+        t_ready = time.perf_counter()  # waiting is not writing
+    else:
+        t_ready = t1
     if path is None or token is None or not (store := _store(config, path, token)).in_run(token):
         return {"arrays": arrays, "compute_s": t1 - t0, "write_s": 0.0}
     marker = store.write_map(spec, arrays, run=token)
-    return {"marker": marker, "compute_s": t1 - t0, "write_s": time.perf_counter() - t1}
+    return {"marker": marker, "compute_s": t1 - t0, "write_s": time.perf_counter() - t_ready}
+
+
+#: Seconds a worker waits for the driver's word that the store exists (then it looks for itself).
+READY_TIMEOUT_S = 300.0
+
+
+@functools.lru_cache(maxsize=4)
+def _wait_ready(event: str) -> None:
+    """Wait (once per worker process and run) until the driver has set the Dask event ``event``."""
+    from distributed import Event
+
+    Event(event).wait(READY_TIMEOUT_S)
+
+
+def maps_task(
+    config: SweepConfig, specs: tuple, lines, path: Optional[str], token: Optional[str], ready: Optional[str] = None
+) -> list:
+    """:func:`map_task` for each map of ``specs`` (maps sharing ``lines``), in order; its results in a list.
+
+    ``ready``: the Dask event the driver sets once the store and the run's token file exist (None: they
+    already did when the task was submitted); each map is computed first and waits for it only to write.
+    """
+    return [map_task(config, spec, lines, path, token, ready) for spec in specs]
