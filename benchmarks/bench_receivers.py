@@ -7,7 +7,9 @@ case all, direction paper. Timed alternately in one process, best of
 
 * fixed: the paper's map kernel on four satellites (``u_errors``: XT on the
   nominal lines, TX on the perturbed ones) for the same users;
-* max-j: ``position_in_view`` with the 10° mask: XT on all 48, visibility,
+* max-j: ``position_in_view`` with the 10° mask, in the blocks of
+  ``USERS_PER_CALL`` users that ``rps-rs map --surface`` uses: XT on all 48
+  (those above 9° by the float64 pre-screen), visibility,
   the best visible 4-tuple by |J| (float64 screen, double-double confirmation),
   its U-error;
 * all-in-view: the same XT and visibility, then least squares on every
@@ -33,6 +35,7 @@ import healpy as hp
 import numpy as np
 
 from rps_rs import receiver_events, satellite_worldlines, u_errors
+from rps_rs.maps.in_view import USERS_PER_CALL
 from rps_rs.positioning.in_view import position_in_view
 from rps_rs.receivers.timescales import utc_after
 from rps_rs.receivers.visibility import elevation_screen, visible
@@ -60,15 +63,28 @@ def measure(
     lines = satellite_worldlines("galileo-fs,gps-sps", EPOCH, "all", span)
     four = satellite_worldlines(FIXED, EPOCH, "all", span)
 
-    def visible_of(emission):
-        return visible(rx, emission, mask_deg=10.0, threads=threads)
-
-    screen = elevation_screen(rx, 10.0)  # float64 pre-screen: XT only above 9 degrees
+    # the users in the blocks `rps-rs map --surface` positions them in (its receivers built beforehand,
+    # as the fixed job's are)
+    blocks = [
+        receiver_events(90 - np.degrees(theta[lo:hi]), np.degrees(phi[lo:hi]), 0.0, utc=instant, epoch=EPOCH)
+        for lo, hi in ((lo, min(npix, lo + USERS_PER_CALL)) for lo in range(0, npix, USERS_PER_CALL))
+    ]
 
     def in_view(select):
-        return lambda: position_in_view(
-            rx.events_dd, lines, select=select, visible_of=visible_of, candidates_of=screen, threads=threads
-        )
+        def job():
+            return [
+                position_in_view(
+                    b.events_dd,
+                    lines,
+                    select=select,
+                    visible_of=lambda emission, b=b: visible(b, emission, mask_deg=10.0, threads=threads),
+                    candidates_of=elevation_screen(b, 10.0),  # float64 pre-screen: XT only above 9 degrees
+                    threads=threads,
+                )
+                for b in blocks
+            ]
+
+        return job
 
     jobs = {
         FIXED_JOB: lambda: u_errors(rx.events_dd, four.nominal, four.perturbed, threads=threads),
@@ -84,7 +100,7 @@ def measure(
             best[name] = min(best[name], time.perf_counter() - t0)
             cpu[name] = min(cpu[name], time.process_time() - c0)
             del res
-    n_vis = position_in_view(rx.events_dd, lines, select="max-j", visible_of=visible_of).n_visible
+    n_vis = np.concatenate([r.n_visible for r in jobs[MAX_J_JOB]()])
     return best, cpu, npix, n_vis
 
 

@@ -4,8 +4,9 @@ With more than four satellites in view the light-cone equations
 ``r_A(x) = (t - t_A) - |x - x_A| = 0`` (A = 1..N, emission events
 ``X_A(tau^A)``) are over-determined. :func:`locate_all_in_view` solves them
 by Gauss-Newton: residuals and the differences ``x - X_A`` in double-double,
-the Jacobian rows ``(1, -n_A)`` factorised in float64 by faer's column-pivoted
-QR, iterated until the step is below double-double resolution
+the Jacobian rows ``(1, -n_A)`` in float64, their normal matrix factored by faer's
+Cholesky when well conditioned (else the Jacobian by faer's column-pivoted QR),
+iterated until the step is below double-double resolution
 (``rust/src/position/least_squares.rs``). It starts from TX's closed-form root
 on the first four satellites, so with N = 4 it returns TX's root. Post-fit
 residuals are returned in metres. :func:`dilution_of_precision` gives the

@@ -16,18 +16,31 @@
 //! m); at c + y for a float64 offset y the residuals are float64 work,
 //! r_A(c) + y^0 - (2 d_A . y + |y|^2) / (|d_A + y| + rho_A) with d_A = c -
 //! x_A, exact to a few eps |y| (`Centre::at`); the centre moves to the
-//! iterate when |y| passes `RECENTRE_M`, so that error stays <~ 1e-19 m.
-//! J and the step are float64: J is factored by faer's column-pivoted
-//! Householder QR (`Mat::col_piv_qr`); well-conditioned J steps by the
-//! semi-normal equations with R and the current gradient J(x)^T r(x), so a
-//! factorisation may serve several steps (`SEMI_NORMAL_TOL`,
-//! `REUSE_SEMI_REL`), others by faer's `solve_lstsq_in_place` of a J
-//! formed at the iterate. The step is a correction: a relative error
-//! delta in it only turns quadratic (zero-residual) convergence into linear
+//! iterate when |y| passes `RECENTRE_M`, so that error stays <~ 1e-19 m,
+//! but only once a step is below `RECENTRE_STEP_M` (or |y| passes
+//! `RECENTRE_FAR_M`): the first steps from TX's root on four satellites are
+//! often kilometres, and residuals good to ~eps |y| (~1e-11 m) steer them as
+//! well as double-double ones, so each of them does not cost a
+//! double-double pass.
+//! J and the step are float64. A well-conditioned J steps by the
+//! semi-normal equations J^T J z = -J(x)^T r(x) with the gradient at the
+//! current iterate: G = J^T J is formed by hand (4 x 4) and factored by
+//! faer's Cholesky (`cholesky_in_place`, ~90 ns against ~960 ns for faer's
+//! column-pivoted QR of the N x 4 J), accepted when a rigorous bound puts
+//! kappa(J) below 1e6 (`SEMI_NORMAL_TOL`), so a factorisation may serve
+//! several steps (`REUSE_SEMI_REL`). Any other J is factored by faer's
+//! column-pivoted Householder QR (`Mat::col_piv_qr`), which decides the rank
+//! (`RANK_TOL`) and steps by faer's `solve_lstsq_in_place` of a J formed at
+//! the iterate. The step is a correction: a relative error
+//! delta in it (<= kappa^2 eps <= 1e-4 for the normal equations) only turns
+//! quadratic (zero-residual) convergence into linear
 //! convergence with rate delta, while the fixed point, J^T r(x) = 0, is set
 //! by the residuals alone. So the converged event is as accurate as the
 //! residual, ~1e-19 m, for any kappa(J) well below 1e16 (`RANK_TOL`
-//! refuses kappa > 1e12).
+//! refuses kappa > 1e12), plus the float64 rounding of the gradient J^T r,
+//! ~kappa eps |r|: the iterate stops within ~1e-12 m of the fixed point
+//! when inconsistent emission coordinates leave kilometre residuals (the
+//! paper direction with perturbed lines), within ~1e-19 m for exact ones.
 //!
 //! Stopping. After a step dx (float64, added to the offset y of the iterate):
 //! - |dx|_inf <= `STEP_TOL` (|x|_inf + 1) (~1e-17 m at t ~ 1e13 m): converged;
@@ -94,6 +107,11 @@ const S_FLAT: f64 = 1e-12;
 /// move the centre: below it the float64 residuals at the offset are exact
 /// to a few eps |y| <~ 1e-19 m (`Centre::at`).
 const RECENTRE_M: f64 = 1e-3;
+/// Steps longer than this (m) do not move the centre (the iterate is still
+/// far from the solution; its residuals are good to a few eps |y|) ...
+const RECENTRE_STEP_M: f64 = 1.0;
+/// ... unless the offset passes this (m): eps |y| stays below ~1e-10 m.
+const RECENTRE_FAR_M: f64 = 1e6;
 /// faer's solve uses a factorisation only while the iterate has moved by
 /// less than this times the shortest emission distance since J was formed:
 /// its rows (1, -n_A) are then the current ones to 1e-16 relative, so the
@@ -159,16 +177,25 @@ struct Centre {
 
 impl Centre {
     fn new(c: Vec4, g: &[Vec4]) -> Centre {
-        let (mut d, mut rho, mut r) = (Vec::with_capacity(g.len()), Vec::with_capacity(g.len()), Vec::new());
-        r.reserve(g.len());
+        let mut cen = Centre { c, d: Vec::with_capacity(g.len()), rho: Vec::with_capacity(g.len()), r: Vec::new() };
+        cen.r.reserve(g.len());
+        cen.move_to(c, g);
+        cen
+    }
+
+    /// The same centre at c (its storage kept).
+    fn move_to(&mut self, c: Vec4, g: &[Vec4]) {
+        self.c = c;
+        self.d.clear();
+        self.rho.clear();
+        self.r.clear();
         for ga in g {
             let v = sub(&c, ga);
             let n = norm3(&v);
-            d.push([v[1].hi, v[2].hi, v[3].hi]);
-            rho.push(n.hi);
-            r.push(v[0] - n);
+            self.d.push([v[1].hi, v[2].hi, v[3].hi]);
+            self.rho.push(n.hi);
+            self.r.push(v[0] - n);
         }
-        Centre { c, d, rho, r }
     }
 
     /// r_A(c + y) = r_A(c) + y^0 - (|d_A + y_vec| - rho_A), the difference of
@@ -187,26 +214,29 @@ impl Centre {
     }
 }
 
-/// J = rows (1, -n_A) factored by faer's column-pivoted QR, J P = Q R.
-pub(crate) struct Factored {
-    /// faer's solver of the same J, for the steps that are not semi-normal
-    /// (None when `semi_normal`).
-    qr: Option<ColPivQr<f64>>,
-    /// R (4 x 4, upper) and P's forward array: column j of J P is column
-    /// `perm[j]` of J.
-    r: [[f64; 4]; 4],
-    perm: [usize; 4],
-    /// |R_44| >= SEMI_NORMAL_TOL |R_11|: the step by the semi-normal equations.
-    semi_normal: bool,
+/// J with rows (1, -n_A), factored.
+pub(crate) enum Factored {
+    /// L of G = J^T J = L L^T (lower: `l[i][j]`, j <= i), kappa(J) <= 1e6:
+    /// semi-normal steps.
+    Normal([[f64; 4]; 4]),
+    /// faer's column-pivoted QR of J: steps by its least-squares solve.
+    Qr(ColPivQr<f64>),
 }
 
-/// kappa(J) below ~1e6 (|R_44| / |R_11| above this): steps by the
-/// semi-normal equations R^T R z = -P^T J(x)^T r(x) with the gradient at the
-/// current iterate, so that an older factorisation only preconditions: the
-/// fixed point J^T r = 0 is the current J's, and the rate of convergence
-/// grows by the relative change of J since it was factored (plus the
-/// semi-normal error ~kappa^2 eps <= 1e-4); worse conditioned J is solved by
-/// faer's Q^T r of a J factored at the iterate itself.
+impl Factored {
+    /// Steps by the semi-normal equations (see `REUSE_SEMI_REL`).
+    pub(crate) fn semi_normal(&self) -> bool {
+        matches!(self, Factored::Normal(_))
+    }
+}
+
+/// kappa(J) at most 1/SEMI_NORMAL_TOL = 1e6 (by `normal_factor`'s bound):
+/// steps by the semi-normal equations L L^T z = -J(x)^T r(x) with the
+/// gradient at the current iterate, so that an older factorisation only
+/// preconditions: the fixed point J^T r = 0 is the current J's, and the rate
+/// of convergence grows by the relative change of J since it was factored
+/// (plus the normal equations' error ~kappa^2 eps <= 1e-4); any other J is
+/// solved by faer's Q^T r of a J factored at the iterate itself.
 const SEMI_NORMAL_TOL: f64 = 1e-6;
 
 /// J with rows (1, -n_A), column-major.
@@ -214,63 +244,94 @@ fn jacobian(n: &[[f64; 3]]) -> Mat<f64> {
     Mat::<f64>::from_fn(n.len(), 4, |a, k| if k == 0 { 1.0 } else { -n[a][k - 1] })
 }
 
-/// Factors J with rows (1, -n_A), or Err(RankDeficient) when it has
-/// rank < 4 (to `RANK_TOL`). faer's `qr_in_place` with the blocksize and
-/// parallelism `ColPivQr::new` uses (so R and P are its bits), into J's
-/// own storage: one allocation; faer's solver is built only for the steps
-/// that need it (not semi-normal).
+/// G = J^T J of the rows (1, -n_A), its lower triangle, column-major.
+fn gram(n: &[[f64; 3]]) -> [f64; 16] {
+    let mut g = [0.0f64; 16];
+    for na in n {
+        let row = [1.0, -na[0], -na[1], -na[2]];
+        for j in 0..4 {
+            for i in j..4 {
+                g[j * 4 + i] += row[i] * row[j];
+            }
+        }
+    }
+    g
+}
+
+/// L of J^T J = L L^T by faer's Cholesky, or None when it fails or kappa(J)
+/// may exceed 1/SEMI_NORMAL_TOL. The bound: kappa_2(J)^2 = kappa_2(G) <=
+/// trace(G) ||L^-1||_F^2 (||G||_2 <= trace G for G >= 0, and ||G^-1||_2 =
+/// ||L^-1||_2^2 <= ||L^-1||_F^2), with L^-1 by forward substitution; rounding
+/// moves it by ~kappa^2 eps relative, far inside the factor-2 margin the cut
+/// leaves to the QR path (which decides ranks exactly as before).
+fn normal_factor(n: &[[f64; 3]]) -> Option<[[f64; 4]; 4]> {
+    use faer::linalg::cholesky::llt::compute::{cholesky_in_place, LltRegularization};
+    let mut g = gram(n);
+    let trace = g[0] + g[5] + g[10] + g[15];
+    // faer's scratch for a 4 x 4 Cholesky: 640 bytes aligned to 128
+    let mut mem = [0u8; 1024];
+    let stack = faer::dyn_stack::PodStack::new(&mut mem);
+    let m = faer::mat::from_column_major_slice_mut::<f64>(&mut g, 4, 4);
+    cholesky_in_place(m, LltRegularization::default(), faer::Parallelism::None, stack, Default::default()).ok()?;
+    let l: [[f64; 4]; 4] = std::array::from_fn(|i| std::array::from_fn(|j| if j <= i { g[j * 4 + i] } else { 0.0 }));
+    // ||L^-1||_F^2, column by column: L y = e_k
+    let mut inv_sq = 0.0;
+    for k in 0..4 {
+        let mut y = [0.0f64; 4];
+        for i in k..4 {
+            let e = if i == k { 1.0 } else { 0.0 };
+            y[i] = (e - (k..i).map(|j| l[i][j] * y[j]).sum::<f64>()) / l[i][i];
+            inv_sq += y[i] * y[i];
+        }
+    }
+    let kappa_sq = trace * inv_sq;
+    #[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN fails the cut
+    if !(kappa_sq <= 0.5 / (SEMI_NORMAL_TOL * SEMI_NORMAL_TOL)) {
+        return None;
+    }
+    Some(l)
+}
+
+/// Factors J with rows (1, -n_A) (see `Factored`), or Err(RankDeficient)
+/// when it has rank < 4 (to `RANK_TOL`, by the column-pivoted QR).
 pub(crate) fn factor(n: &[[f64; 3]]) -> Result<Factored, Status> {
-    use faer::linalg::qr::col_pivoting::compute::{qr_in_place, recommended_blocksize};
-    let mut jac = jacobian(n);
-    let bs = recommended_blocksize::<f64>(n.len(), 4);
-    // the Householder factor: blocksize (<= 4) x 4
-    let mut hh = [0.0f64; 16];
-    let (mut fwd, mut inv) = ([0usize; 4], [0usize; 4]);
-    let hmat = faer::mat::from_column_major_slice_mut::<f64>(&mut hh[..bs * 4], bs, 4);
-    let stack = faer::dyn_stack::PodStack::new(&mut []);
-    qr_in_place(jac.as_mut(), hmat, &mut fwd, &mut inv, faer::get_global_parallelism(), stack, Default::default());
-    let (d0, d3) = (jac.read(0, 0).abs(), jac.read(3, 3).abs());
+    if let Some(l) = normal_factor(n) {
+        return Ok(Factored::Normal(l));
+    }
+    let qr = jacobian(n).col_piv_qr();
+    let r = qr.compute_thin_r();
+    let (d0, d3) = (r.read(0, 0).abs(), r.read(3, 3).abs());
     #[allow(clippy::neg_cmp_op_on_partial_ord)] // a NaN diagonal counts as rank-deficient
     if !(d3 > RANK_TOL * d0) {
         return Err(Status::RankDeficient);
     }
-    let r: [[f64; 4]; 4] = std::array::from_fn(|i| std::array::from_fn(|j| if j >= i { jac.read(i, j) } else { 0.0 }));
-    let semi_normal = d3 >= SEMI_NORMAL_TOL * d0;
-    let qr = (!semi_normal).then(|| jacobian(n).col_piv_qr());
-    Ok(Factored { semi_normal, qr, r, perm: fwd })
+    Ok(Factored::Qr(qr))
 }
 
 /// The Gauss–Newton step for residuals r and unit vectors n at the
 /// iterate: min |J dx + r| for the factored J (see `SEMI_NORMAL_TOL`).
 pub(crate) fn gn_step(f: &Factored, r: &[f64], n: &[[f64; 3]]) -> Result<[f64; 4], Status> {
-    let dx = if f.semi_normal {
-        // b = -P^T J^T r; R^T w = b; R z = w; dx = P z
-        let mut g = [0.0; 4];
-        for (na, ra) in n.iter().zip(r) {
-            g[0] -= ra;
-            for k in 0..3 {
-                g[k + 1] += na[k] * ra;
+    let dx = match f {
+        Factored::Normal(l) => {
+            // b = -J^T r; L w = b; L^T dx = w
+            let mut b = [0.0; 4];
+            for (na, ra) in n.iter().zip(r) {
+                b[0] -= ra;
+                for k in 0..3 {
+                    b[k + 1] += na[k] * ra;
+                }
             }
+            let mut w = [0.0; 4];
+            for i in 0..4 {
+                w[i] = (b[i] - (0..i).map(|k| l[i][k] * w[k]).sum::<f64>()) / l[i][i];
+            }
+            let mut dx = [0.0; 4];
+            for i in (0..4).rev() {
+                dx[i] = (w[i] - (i + 1..4).map(|k| l[k][i] * dx[k]).sum::<f64>()) / l[i][i];
+            }
+            dx
         }
-        let b: [f64; 4] = std::array::from_fn(|j| g[f.perm[j]]);
-        let mut w = [0.0; 4];
-        for i in 0..4 {
-            w[i] = (b[i] - (0..i).map(|k| f.r[k][i] * w[k]).sum::<f64>()) / f.r[i][i];
-        }
-        let mut z = [0.0; 4];
-        for i in (0..4).rev() {
-            z[i] = (w[i] - (i + 1..4).map(|k| f.r[i][k] * z[k]).sum::<f64>()) / f.r[i][i];
-        }
-        let mut dx = [0.0; 4];
-        for j in 0..4 {
-            dx[f.perm[j]] = z[j];
-        }
-        dx
-    } else {
-        match &f.qr {
-            Some(qr) => faer_solve(qr, r),
-            None => unreachable!("factor builds the solver when not semi-normal"),
-        }
+        Factored::Qr(qr) => faer_solve(qr, r),
     };
     if dx.iter().all(|v| v.is_finite()) {
         Ok(dx)
@@ -291,25 +352,6 @@ fn faer_solve(qr: &ColPivQr<f64>, r: &[f64]) -> [f64; 4] {
 #[cfg(test)]
 pub(crate) fn faer_step(n: &[[f64; 3]], r: &[f64]) -> [f64; 4] {
     faer_solve(&jacobian(n).col_piv_qr(), r)
-}
-
-/// The R and P of `ColPivQr` itself (the oracle of `factor`'s in-place QR in the tests).
-#[cfg(test)]
-pub(crate) fn faer_r(n: &[[f64; 3]]) -> ([[f64; 4]; 4], [usize; 4]) {
-    let qr = jacobian(n).col_piv_qr();
-    let rm = qr.compute_thin_r();
-    let fwd = qr.col_permutation().arrays().0;
-    (
-        std::array::from_fn(|i| std::array::from_fn(|j| if j >= i { rm.read(i, j) } else { 0.0 })),
-        [fwd[0], fwd[1], fwd[2], fwd[3]],
-    )
-}
-
-impl Factored {
-    #[cfg(test)]
-    pub(crate) fn r_and_perm(&self) -> ([[f64; 4]; 4], [usize; 4]) {
-        (self.r, self.perm)
-    }
 }
 
 fn add_f64(x: &Vec4, dx: &[f64; 4], s: f64) -> Vec4 {
@@ -454,10 +496,6 @@ struct Iterate {
 }
 
 impl Iterate {
-    fn new(c: Vec4, g: &[Vec4]) -> Iterate {
-        Iterate::at_centre(Centre::new(c, g))
-    }
-
     fn at_centre(cen: Centre) -> Iterate {
         let k = cen.d.len();
         let (mut r, mut n) = (vec![0.0; k], vec![[0.0; 3]; k]);
@@ -473,15 +511,21 @@ impl Iterate {
     }
 
     /// Move to the offset y (its residuals r, unit vectors n, S already
-    /// evaluated); past `RECENTRE_M` the centre moves there (one
-    /// double-double pass).
-    fn take(&mut self, y: [f64; 4], r: &mut Vec<f64>, n: &mut Vec<[f64; 3]>, s: f64, g: &[Vec4]) {
+    /// evaluated) after a step of length `step`; past `RECENTRE_M` the
+    /// centre moves there (one double-double pass) once the steps are short
+    /// (see the module docs).
+    fn take(&mut self, y: [f64; 4], step: f64, r: &mut Vec<f64>, n: &mut Vec<[f64; 3]>, s: f64, g: &[Vec4]) {
         self.y = y;
         std::mem::swap(&mut self.r, r);
         std::mem::swap(&mut self.n, n);
         self.s = s;
-        if y.iter().any(|v| v.abs() > RECENTRE_M) {
-            *self = Iterate::new(self.event(), g);
+        let far = |lim: f64| y.iter().any(|v| v.abs() > lim);
+        if far(RECENTRE_FAR_M) || (step <= RECENTRE_STEP_M && far(RECENTRE_M)) {
+            let c = self.event();
+            self.cen.move_to(c, g);
+            self.y = [0.0; 4];
+            self.cen.at(&self.y, &mut self.r, &mut self.n);
+            self.s = sum_sq64(&self.r);
         }
     }
 
@@ -519,7 +563,7 @@ pub fn locate_lsq(g: &[Vec4], rule: &RootRule) -> LsqFix {
         #[allow(clippy::neg_cmp_op_on_partial_ord)] // a NaN distance refactors
         let stale = match &qr {
             None => true,
-            Some(f) => !(moved <= if f.semi_normal { REUSE_SEMI_REL } else { REUSE_REL } * rho_min),
+            Some(f) => !(moved <= if f.semi_normal() { REUSE_SEMI_REL } else { REUSE_REL } * rho_min),
         };
         if stale {
             if let Err(e) = fresh(&mut qr, &mut moved) {
@@ -553,18 +597,18 @@ pub fn locate_lsq(g: &[Vec4], rule: &RootRule) -> LsqFix {
         x.cen.at(&yn, &mut rn, &mut nn);
         let sn = sum_sq64(&rn);
         if step <= STEP_TOL * size {
-            x.take(yn, &mut rn, &mut nn, sn, g);
+            x.take(yn, step, &mut rn, &mut nn, sn, g);
             return x.fix(it, st);
         }
         if sn < x.s * (1.0 - S_REL) {
-            x.take(yn, &mut rn, &mut nn, sn, g);
+            x.take(yn, step, &mut rn, &mut nn, sn, g);
             (prev_step, moved) = (step, moved + step);
             continue;
         }
         if sn <= x.s * (1.0 + S_FLAT) {
             // S cannot judge a step this small: take it; real steps contract
             // (linearly, rate ~ |r| curvature), float64 rounding steps do not
-            x.take(yn, &mut rn, &mut nn, sn, g);
+            x.take(yn, step, &mut rn, &mut nn, sn, g);
             if step > 0.5 * prev_step {
                 return x.fix(it, st);
             }
@@ -578,7 +622,7 @@ pub fn locate_lsq(g: &[Vec4], rule: &RootRule) -> LsqFix {
             x.cen.at(&yh, &mut rn, &mut nn);
             let sn = sum_sq64(&rn);
             if sn < x.s * (1.0 - S_REL) {
-                x.take(yh, &mut rn, &mut nn, sn, g);
+                x.take(yh, step * h, &mut rn, &mut nn, sn, g);
                 (prev_step, moved) = (step * h, moved + step * h);
                 accepted = true;
                 break;

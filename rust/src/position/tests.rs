@@ -807,35 +807,80 @@ fn selection_fill_is_independent_of_chunk_and_threads() {
     }
 }
 
+/// n unit vectors within a cone of half-width ~`spread` around +z (kappa of
+/// the rows (1, -n_A) grows as the spread falls).
+fn cone_directions(rng: &mut Rng, n: usize, spread: f64) -> Vec<[f64; 3]> {
+    (0..n)
+        .map(|_| {
+            let v = [rng.uniform(-spread, spread), rng.uniform(-spread, spread), 1.0];
+            let r = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            v.map(|c| c / r)
+        })
+        .collect()
+}
+
+/// kappa_2 of the rows (1, -n_A) from nalgebra's singular values.
+fn kappa_by_svd(dirs: &[[f64; 3]]) -> f64 {
+    let j = nalgebra::DMatrix::from_fn(dirs.len(), 4, |a, k| if k == 0 { 1.0 } else { -dirs[a][k - 1] });
+    let sv = j.singular_values();
+    sv.max() / sv.min()
+}
+
 #[test]
 fn semi_normal_step_equals_faers_least_squares_solve() {
-    // oracle: faer's Householder solve (Q^T r, then R) of the same factored
-    // J, rows (1, -n_A) of random unit vectors, N = 4..12, kappa(J) up to the
-    // semi-normal cut 1e6: the steps agree to 1e-9 relative (the semi-normal
-    // error ~ kappa^2 eps; the step is a correction, so this only sets the
-    // convergence rate)
-    use super::least_squares::{factor, faer_r, faer_step, gn_step};
+    // oracle: faer's Householder solve (Q^T r, then R) of the same J, rows
+    // (1, -n_A) of random unit vectors, N = 4..12, kappa(J) up to ~1e4 (the
+    // spread 0.05): the steps agree to 10 kappa^2 eps relative, kappa from
+    // nalgebra's SVD (the normal equations' error; the step is a correction,
+    // so this only sets the convergence rate)
+    use super::least_squares::{factor, faer_step, gn_step};
     let mut rng = Rng(41);
     let mut semi = 0;
     for i in 0..3000 {
         let n = 4 + i % 9;
         let spread = [1.0, 0.3, 0.05][i % 3];
-        let dirs: Vec<[f64; 3]> = (0..n)
-            .map(|_| {
-                let v = [rng.uniform(-spread, spread), rng.uniform(-spread, spread), 1.0];
-                let r = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-                v.map(|c| c / r)
-            })
-            .collect();
+        let dirs = cone_directions(&mut rng, n, spread);
         let r: Vec<f64> = (0..n).map(|_| rng.uniform(-1e3, 1e3)).collect();
         let Ok(f) = factor(&dirs) else { continue };
-        // factor's in-place QR has ColPivQr's bits
-        assert_eq!(f.r_and_perm(), faer_r(&dirs), "case {i}");
         let (a, b) = (gn_step(&f, &r, &dirs).unwrap(), faer_step(&dirs, &r));
         let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let err = a.iter().zip(&b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
-        assert!(err <= 1e-9 * scale, "case {i}: {a:?} vs {b:?}");
-        semi += (a != b) as usize;
+        let kappa = kappa_by_svd(&dirs);
+        assert!(err <= 10.0 * kappa * kappa * f64::EPSILON * scale, "case {i}: kappa {kappa:e} {a:?} vs {b:?}");
+        semi += f.semi_normal() as usize;
     }
     assert!(semi > 1000, "the semi-normal path ran {semi} times");
+}
+
+#[test]
+fn semi_normal_factorisations_have_kappa_below_1e6_by_the_singular_values() {
+    // oracle: kappa_2(J) = s_max / s_min from nalgebra's SVD of the same J:
+    // `factor` takes the normal equations only when kappa <= 1e6 (its bound
+    // is an upper bound), takes them for well-conditioned J, and leaves the
+    // rest to the column-pivoted QR, which refuses rank < 4 (kappa > 1e12)
+    use super::least_squares::factor;
+    let mut rng = Rng(7);
+    let (mut normal, mut qr, mut deficient) = (0, 0, 0);
+    for i in 0..4000 {
+        let n = 4 + i % 9;
+        // directions within a cone of half-width `spread` around +z: kappa grows as spread falls
+        let spread = 10f64.powi(-((i % 9) as i32));
+        let dirs = cone_directions(&mut rng, n, spread);
+        let kappa = kappa_by_svd(&dirs);
+        match factor(&dirs) {
+            Ok(f) if f.semi_normal() => {
+                assert!(kappa <= 1e6, "case {i}: normal equations at kappa {kappa:e}");
+                normal += 1;
+            }
+            Ok(_) => {
+                assert!(kappa > 1e2, "case {i}: a well-conditioned J (kappa {kappa:e}) left to the QR");
+                qr += 1;
+            }
+            Err(_) => {
+                assert!(kappa > 1e10, "case {i}: refused at kappa {kappa:e}");
+                deficient += 1;
+            }
+        }
+    }
+    assert!(normal > 500 && qr > 500 && deficient > 100, "{normal} normal, {qr} QR, {deficient} refused");
 }
