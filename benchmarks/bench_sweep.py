@@ -81,7 +81,7 @@ def _lines_s(client, since: float) -> float:
     """Seconds the workers spent in world-line tasks since ``since`` (the scheduler's task stream)."""
     total = 0.0
     for task in client.get_task_stream(start=since):
-        if "-lines-" not in str(task.get("key", "")):  # map tasks time their computing themselves
+        if not str(task.get("key", "")).startswith("rps_lines-"):  # map tasks time their computing themselves
             continue
         for ss in task.get("startstops", ()):
             if ss["action"] == "compute":

@@ -347,7 +347,10 @@ class _Run:
     def __init__(self, client, config: SweepConfig, path: str, token: str, ready: str):
         self.client, self.config, self.path, self.token, self.ready = client, config, path, token, ready
         self.shared = client.scatter(config, broadcast=True)  # one copy per worker, not one per map
-        self.prefix = f"rps-{config.fingerprint()[:12]}"
+        # task keys: Dask learns a duration per key prefix (the part before the first "-" followed by a
+        # non-letter), so lines and batches of each size get their own estimates, and the scheduler
+        # shares the batches out by what they cost
+        self.fingerprint = config.fingerprint()[:12]
         self.lines: dict = {}  # world-line key -> [future, tasks still needing it, plan, submissions]
         self.by_key: dict = {}  # task key -> (its (spec, plan) batch, priority, attempt)
         self.futures: list = []
@@ -358,7 +361,7 @@ class _Run:
             entry = self.lines[plan.worldlines_key()] = [None, 0, plan, 0]
         if entry[0] is None or entry[0].status in ("cancelled", "lost", "error"):
             # one integration per key; Dask ships its result to every worker whose maps need it
-            key = f"{self.prefix}-lines-{len(self.lines)}-{entry[3]}"
+            key = f"rps_lines-{self.fingerprint}-{len(self.lines)}-{entry[3]}"
             entry[0] = self.client.submit(worldlines_of, plan, key=key, pure=False, retries=RETRIES)
             entry[3] += 1
         return entry[0]
@@ -373,7 +376,7 @@ class _Run:
             self.path,
             self.token,
             self.ready,
-            key=f"{self.prefix}-maps-{specs[0].key()}-{len(specs)}-{attempt}",
+            key=f"rps_maps_{len(specs)}-{self.fingerprint}-{specs[0].key()}-{attempt}",
             pure=False,
             retries=RETRIES,
             priority=priority,
