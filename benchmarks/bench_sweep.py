@@ -32,7 +32,15 @@ and marker are not in it) and C_lines the world-line tasks' compute time
 overhead: writing and verifying its maps, scheduling, transfers (config,
 world lines, results), waiting (for the world lines, for the last map), and
 the run's own start (store creation, connecting). The writing part alone is
-printed as ``SweepRun.write_s / C``. Targets of the issue: ours <= 0.6x the
+printed as ``SweepRun.write_s / C``. The steady-state share leaves out each
+worker's time before its first task and after its last (the run's start and
+its tail, fixed costs that a longer sweep spreads over more maps):
+
+    steady = (B + G - C) / C,
+
+B the seconds inside tasks (the task stream's compute intervals: computing,
+writing, reading back, waiting for the store) and G the gaps between one
+worker's consecutive tasks (scheduling, transfers of results and world lines). Targets of the issue: ours <= 0.6x the
 serial run; overhead <= 10 % for maps of >= 12 288 users.
 
     python benchmarks/bench_sweep.py [--repeats 2] [--quick]
@@ -77,16 +85,36 @@ def grid(quick: bool) -> dict:
     }
 
 
-def _lines_s(client, since: float) -> float:
-    """Seconds the workers spent in world-line tasks since ``since`` (the scheduler's task stream)."""
-    total = 0.0
+def _task_times(client, since: float) -> tuple[float, float]:
+    """(seconds the workers spent in world-line tasks, seconds between consecutive tasks of one worker)
+    since ``since``, from the scheduler's task stream: the lines' compute, and the gaps of the steady
+    state (a worker's time before its first task and after its last is not in them)."""
+    lines_s, spans = 0.0, {}
     for task in client.get_task_stream(start=since):
-        if not str(task.get("key", "")).startswith("rps_lines-"):  # map tasks time their computing themselves
-            continue
         for ss in task.get("startstops", ()):
-            if ss["action"] == "compute":
-                total += ss["stop"] - ss["start"]
-    return total
+            if ss["action"] != "compute":
+                continue
+            spans.setdefault(task.get("worker"), []).append((ss["start"], ss["stop"]))
+            if str(task.get("key", "")).startswith("rps_lines-"):  # map tasks time their computing themselves
+                lines_s += ss["stop"] - ss["start"]
+    gaps = 0.0
+    for intervals in spans.values():
+        intervals.sort()
+        end = intervals[0][1]
+        for start, stop in intervals[1:]:
+            gaps += max(0.0, start - end)
+            end = max(end, stop)
+    return lines_s, gaps
+
+
+def _busy_s(client, since: float) -> float:
+    """Seconds the workers spent inside tasks since ``since`` (the task stream's compute intervals)."""
+    return sum(
+        ss["stop"] - ss["start"]
+        for task in client.get_task_stream(start=since)
+        for ss in task.get("startstops", ())
+        if ss["action"] == "compute"
+    )
 
 
 def serial_s(quick: bool, work: Path) -> float:
@@ -127,7 +155,7 @@ def measure(quick: bool = False, repeats: int = 2) -> dict:
     client = Client(cluster)
     client.get_task_stream(start=0)  # starts the task-stream recording
     best = {"ours": float("inf"), "peer": float("inf"), "peer_1t": float("inf"), "maps": float("inf")}
-    overhead = write_share = float("inf")
+    overhead = write_share = steady = float("inf")
     work = Path(tempfile.mkdtemp(prefix="bench-sweep-"))
     try:
         run_sweep(config, work / "warm.zarr", scheduler=cluster.scheduler_address)  # imports, caches: not timed
@@ -138,11 +166,13 @@ def measure(quick: bool = False, repeats: int = 2) -> dict:
             run = run_sweep(config, work / f"ours-{r}.zarr", scheduler=cluster.scheduler_address)
             ours = time.perf_counter() - t
             time.sleep(1.0)  # the task stream's records arrive after the results
-            compute = run.compute_s + _lines_s(client, since)
+            lines_s, gaps = _task_times(client, since)
+            compute = run.compute_s + lines_s
             if ours < best["ours"]:
                 best["ours"] = ours
                 overhead = (WORKERS * ours - compute) / compute
                 write_share = run.write_s / compute
+                steady = (_busy_s(client, since) + gaps - compute) / compute
             t = time.perf_counter()
             run_sweep(config, work / f"peer-{r}.zarr", workers=0)
             best["peer"] = min(best["peer"], time.perf_counter() - t)
@@ -165,6 +195,7 @@ def measure(quick: bool = False, repeats: int = 2) -> dict:
         "peer_1t_s": best["peer_1t"],
         "overhead": overhead,
         "write_share": write_share,
+        "steady": steady,
         "startup_s": startup_s,
     }
 
@@ -212,6 +243,15 @@ def pairings(quick: bool = False) -> list:
             "target": "≤ 10 %",
             "met": m["overhead"] <= 0.10,
         },
+        {
+            "quantity": f"sweep overhead per map ({users} users), steady state: inside the tasks but not computing "
+            "(writing, reading back, waiting) and between one worker's tasks (scheduling, transfers), / computing",
+            "ours": f"{100 * m['steady']:.1f} %",
+            "peer": "0 % (ideal)",
+            "ratio": m["steady"],
+            "target": "≤ 10 %",
+            "met": m["steady"] <= 0.10,
+        },
     ]
 
 
@@ -241,6 +281,7 @@ def main() -> int:
     print(f"{m['n_maps']} x rps-rs map in one process: {m['maps_s']:.2f} s; ratio {m['ours_s'] / m['maps_s']:.3f}")
     print(f"overhead per map: {100 * m['overhead']:.1f} % of compute (target <= 10 %), of which writing, reading")
     print(f"  back, hashing and marking the maps: {100 * m['write_share']:.1f} %")
+    print(f"overhead per map in the steady state (no run start, no tail): {100 * m['steady']:.1f} %")
     print(f"per map: ours {m['ours_s'] / m['n_maps']:.3f} s, peer {m['peer_s'] / m['n_maps']:.3f} s")
     return 0
 

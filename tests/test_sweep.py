@@ -508,3 +508,34 @@ def test_new_store_created_while_the_first_maps_compute_and_an_emptied_directory
         run = run_sweep(config, resumed, scheduler=c.scheduler_address)
         assert run.n_computed == (config.n_maps() + 1) // 2 and run.n_skipped == config.n_maps() // 2
     assert_same_store(resumed, serial_store)
+
+
+def test_maps_computed_before_the_store_is_ready_are_kept_and_written_once_it_is(
+    tmp_path, serial_store, config, monkeypatch
+):
+    """Oracle: the serial store's chunk and marker bytes for every map of the batch, and the order of events:
+    nothing is written while the driver's event is unset, every map is once it is set."""
+    from rps_rs.sweep import task
+    from rps_rs.sweep.store import prepare_store
+
+    store = prepare_store(tmp_path / "ready.zarr", config)
+    token = store.begin_run()
+    specs = tuple(expand(config)[:3])
+    answers = iter([False, True, True])  # unset after the first map, set after the second
+    seen = []
+
+    def is_ready(event):
+        seen.append(len(list((store.path / MARKERS).glob("*.json"))))
+        return next(answers)
+
+    monkeypatch.setattr(task, "_is_ready", is_ready)
+    monkeypatch.setattr(task, "_wait_ready", lambda event: None)
+    results = task.maps_task(config, specs, None, str(store.path), token, "rps-run-test")
+    store.end_run(token)
+    assert seen == [0, 0, 2]  # no marker before the event was seen set, then the first two at once
+    assert all("marker" in r and r["compute_s"] > 0 for r in results)
+    ours, serial = tree(store.path), tree(serial_store)
+    for spec in specs:
+        assert ours[f"{MARKERS}/{spec.key()}.json"] == serial[f"{MARKERS}/{spec.key()}.json"]
+    chunks = [k for k in ours if k.split("/")[0] in VARIABLES and "/c/" in k]
+    assert len(chunks) == len(specs) * len(VARIABLES) and all(ours[k] == serial[k] for k in chunks)

@@ -47,6 +47,7 @@ __all__ = [
     "RETRIES",
     "TASKS_PER_WORKER",
     "MAX_MAPS_PER_TASK",
+    "IN_FLIGHT_PER_WORKER",
 ]
 
 #: Seconds to wait for a scheduler before giving up.
@@ -57,6 +58,10 @@ RETRIES = 3
 TASKS_PER_WORKER = 2
 #: Maps in one task at most (a worker that dies loses at most this many maps' work).
 MAX_MAPS_PER_TASK = 8
+#: Tasks submitted ahead per worker: one running, one waiting on the worker; the next is submitted as one
+#: ends, so the last tasks go to whichever worker is free (all at once, Dask shares them out by estimates
+#: made before the first ends, and the workers ended ~0.09 s apart in a 1.1 s sweep).
+IN_FLIGHT_PER_WORKER = 2
 _ADDRESS = re.compile(r"^(tcp|tls)://[^\s:/]+:\d{1,5}$")
 
 
@@ -270,23 +275,24 @@ def run_sweep(
 def batches(pending: list, n_workers: int) -> list:
     """The ``(spec, plan)`` pairs of ``pending`` in tasks, in the order they are submitted (and run).
 
-    Each task holds maps of one world-line key, in the order of ``pending`` (keys in order of first
-    appearance). Its size is guided by the maps left: ``ceil(left / (TASKS_PER_WORKER * n_workers))``,
-    at most :data:`MAX_MAPS_PER_TASK`, so that the first tasks are long (Dask's cost per task paid
-    rarely) and the last ones single maps (the workers finish together). Only the scheduling depends on
-    it, never a result.
+    Each task holds maps of one world-line key, in the order of ``pending``; the keys take turns (in
+    order of first appearance), so that the first tasks, one per worker, integrate or fetch different
+    world lines instead of all waiting for the first key's. A task's size is guided by the maps left:
+    ``ceil(left / (TASKS_PER_WORKER * n_workers))``, at most :data:`MAX_MAPS_PER_TASK`, so that the
+    first tasks are long (Dask's cost per task paid rarely) and the last ones single maps (the workers
+    finish together). Only the scheduling depends on it, never a result.
     """
     by_key: dict = {}
     for pair in pending:
         by_key.setdefault(pair[1].worldlines_key(), []).append(pair)
+    queues = [list(reversed(maps)) for maps in by_key.values()]  # popped from the end: in order
     left, out = len(pending), []
-    for maps in by_key.values():
-        i = 0
-        while i < len(maps):
+    while queues:
+        for q in queues:
             size = max(1, min(MAX_MAPS_PER_TASK, -(-left // (TASKS_PER_WORKER * max(1, n_workers)))))
-            out.append(maps[i : i + size])
-            i += len(out[-1])
+            out.append([q.pop() for _ in range(min(size, len(q)))])
             left -= len(out[-1])
+        queues = [q for q in queues if q]
     return out
 
 
@@ -354,14 +360,15 @@ class _Run:
         self.lines: dict = {}  # world-line key -> [future, tasks still needing it, plan, submissions]
         self.by_key: dict = {}  # task key -> (its (spec, plan) batch, priority, attempt)
         self.futures: list = []
+        self.queue: list = []  # (batch, priority) not yet submitted, the next one last
+        self.started: list = []
 
     def lines_future(self, plan):
-        entry = self.lines.get(plan.worldlines_key())
-        if entry is None:
-            entry = self.lines[plan.worldlines_key()] = [None, 0, plan, 0]
+        entry = self.lines[plan.worldlines_key()]
         if entry[0] is None or entry[0].status in ("cancelled", "lost", "error"):
             # one integration per key; Dask ships its result to every worker whose maps need it
-            key = f"rps_lines-{self.fingerprint}-{len(self.lines)}-{entry[3]}"
+            index = list(self.lines).index(plan.worldlines_key())  # keys are registered before any submission
+            key = f"rps_lines-{self.fingerprint}-{index}-{entry[3]}"
             entry[0] = self.client.submit(worldlines_of, plan, key=key, pure=False, retries=RETRIES)
             entry[3] += 1
         return entry[0]
@@ -386,9 +393,18 @@ class _Run:
         return f
 
     def submit_all(self, pending: list) -> None:
-        for i, batch in enumerate(batches(pending, _n_workers(self.client))):
-            self.submit(batch, -i, 0)
-            self.lines[batch[0][1].worldlines_key()][1] += 1
+        """Plan the batches and submit the first window of them (see :data:`IN_FLIGHT_PER_WORKER`)."""
+        n_workers = _n_workers(self.client)
+        self.queue = [(batch, -i) for i, batch in enumerate(batches(pending, n_workers))]
+        for batch, _ in self.queue:
+            self.lines.setdefault(batch[0][1].worldlines_key(), [None, 0, batch[0][1], 0])[1] += 1
+        self.queue.reverse()  # popped from the end: in the order planned
+        window = max(2, IN_FLIGHT_PER_WORKER * n_workers)
+        self.started = [self.submit_next() for _ in range(min(window, len(self.queue)))]
+
+    def submit_next(self):
+        batch, priority = self.queue.pop()
+        return self.submit(batch, priority, 0)
 
     def collect(self, store, n_pending: int, on_progress) -> list:
         """Wait for every batch (resubmitting one the scheduler cancelled); [compute_s, write_s] summed."""
@@ -396,9 +412,11 @@ class _Run:
 
         done = 0
         times = [0.0, 0.0]
-        results = as_completed(list(self.futures), with_results=True)
+        results = as_completed(list(self.started), with_results=True)
         for future, result in results:
             batch, priority, attempt = self.by_key.pop(future.key)
+            if self.queue:  # one more batch for each that ends: the workers never run dry, nor get ahead
+                results.add(self.submit_next())
             if isinstance(result, BaseException):
                 # cancelled by the scheduler (e.g. its world lines were lost with a worker): submit again
                 if attempt >= RETRIES:

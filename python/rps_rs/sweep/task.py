@@ -68,28 +68,43 @@ def map_task(
     """
     t0 = time.perf_counter()
     arrays = compute_map(config, spec, lines)
-    t1 = time.perf_counter()
+    compute_s = time.perf_counter() - t0
     if ready is not None:
         _wait_ready(ready)
-        t_ready = time.perf_counter()  # waiting is not writing
-    else:
-        t_ready = t1
+    return _deliver(config, spec, arrays, compute_s, path, token)
+
+
+def _deliver(config: SweepConfig, spec: MapSpec, arrays: dict, compute_s: float, path, token) -> dict:
+    """Write and mark a computed map if this process sees the run's store, else hand its arrays back."""
+    t = time.perf_counter()
     if path is None or token is None or not (store := _store(config, path, token)).in_run(token):
-        return {"arrays": arrays, "compute_s": t1 - t0, "write_s": 0.0}
+        return {"arrays": arrays, "compute_s": compute_s, "write_s": 0.0}
     marker = store.write_map(spec, arrays, run=token)
-    return {"marker": marker, "compute_s": t1 - t0, "write_s": time.perf_counter() - t_ready}
+    return {"marker": marker, "compute_s": compute_s, "write_s": time.perf_counter() - t}
 
 
 #: Seconds a worker waits for the driver's word that the store exists (then it looks for itself).
 READY_TIMEOUT_S = 300.0
+_READY: set = set()  # events seen set, in this process
 
 
-@functools.lru_cache(maxsize=4)
+def _is_ready(event: str) -> bool:
+    """True once the driver has set the Dask event ``event`` (asked until it has, then remembered)."""
+    if event not in _READY:
+        from distributed import Event
+
+        if Event(event).is_set():
+            _READY.add(event)
+    return event in _READY
+
+
 def _wait_ready(event: str) -> None:
-    """Wait (once per worker process and run) until the driver has set the Dask event ``event``."""
-    from distributed import Event
+    """Wait until the driver has set the Dask event ``event`` (at most :data:`READY_TIMEOUT_S`)."""
+    if event not in _READY:
+        from distributed import Event
 
-    Event(event).wait(READY_TIMEOUT_S)
+        if Event(event).wait(READY_TIMEOUT_S):
+            _READY.add(event)
 
 
 def maps_task(
@@ -98,6 +113,19 @@ def maps_task(
     """:func:`map_task` for each map of ``specs`` (maps sharing ``lines``), in order; its results in a list.
 
     ``ready``: the Dask event the driver sets once the store and the run's token file exist (None: they
-    already did when the task was submitted); each map is computed first and waits for it only to write.
+    already did when the task was submitted). Maps computed before it is set are kept and written as
+    soon as it is (the task computes on meanwhile), at the latest after the batch's last map.
     """
-    return [map_task(config, spec, lines, path, token, ready) for spec in specs]
+    results: list = [None] * len(specs)
+    kept: list = []  # (index, arrays, compute_s) computed before the store was ready
+    for i, spec in enumerate(specs):
+        t0 = time.perf_counter()
+        arrays = compute_map(config, spec, lines)
+        kept.append((i, arrays, time.perf_counter() - t0))
+        if ready is None or _is_ready(ready) or i == len(specs) - 1:
+            if ready is not None:
+                _wait_ready(ready)
+            for j, a, c in kept:
+                results[j] = _deliver(config, specs[j], a, c, path, token)
+            kept.clear()
+    return results
