@@ -294,7 +294,8 @@ GIB = 2**30
 
 def xt_tx_pairing(nside: int, repeats: int, nominal, threads: int | None = None) -> dict:
     """Pairing a at ``nside``: our double-double XT + TX against numpy float64 Newton XT + Bancroft
-    (numpy on one thread; ours on ``threads``, None: the global pool, all cores)."""
+    (numpy as it runs: its elementwise work on one thread, its batched solves through OpenBLAS with its default
+    threads; ours on ``threads``, None: the global pool, all cores)."""
     ev = paper_users(nside, PAIRING_RADIUS_KM * 1e3)
     truth64 = ev[..., 0] + ev[..., 1]
     circles = CirclesF64(SATS)
@@ -367,7 +368,7 @@ def pairings(quick: bool = False) -> list[dict]:
     rows = [xt_tx_pairing(16, repeats, nominal)]
     if not quick:
         rows.append(xt_tx_pairing(64, max(3, repeats // 3), nominal))
-    # numpy runs on one core: the same pairing with ours on one thread too
+    # numpy runs mostly on one core: the same pairing with ours on one thread too
     rows.append(xt_tx_pairing(64 if not quick else 16, max(3, repeats // 3), nominal, threads=1))
     small, large = (16, 64) if quick else (64, 256)
     rows.append(map_scaling_pairing(small, large, 2 if quick else 3))
