@@ -484,6 +484,12 @@ def test_batches_hold_every_map_once_one_world_line_key_each_in_the_grids_order(
         order = [s.key() for s, _ in pending if s.key() in {t.key() for t, _ in task}]
         assert [s.key() for s, _ in task] == order
     assert batches([], n_workers) == []
+    # after the first window (keys taking turns) the keys follow one another: each key's tasks in one run
+    from rps_rs.sweep.runner import IN_FLIGHT_PER_WORKER
+
+    later = [task[0][1].worldlines_key() for task in tasks[IN_FLIGHT_PER_WORKER * n_workers :]]
+    runs = [k for i, k in enumerate(later) if i == 0 or later[i - 1] != k]
+    assert len(runs) == len(set(runs))
 
 
 def test_new_store_created_while_the_first_maps_compute_and_an_emptied_directory_equal_the_serial_store(
@@ -539,3 +545,26 @@ def test_maps_computed_before_the_store_is_ready_are_kept_and_written_once_it_is
         assert ours[f"{MARKERS}/{spec.key()}.json"] == serial[f"{MARKERS}/{spec.key()}.json"]
     chunks = [k for k in ours if k.split("/")[0] in VARIABLES and "/c/" in k]
     assert len(chunks) == len(specs) * len(VARIABLES) and all(ours[k] == serial[k] for k in chunks)
+
+
+def test_two_sweeps_of_one_config_on_one_scheduler_at_once_each_equal_the_serial_store(tmp_path, serial_store, config):
+    """Oracle: the serial store, bit for bit, for both: two drivers of one config never share a task.
+    (Worker processes, as a real cluster has: in-process workers would use a driver's client as theirs.)"""
+    from distributed import LocalCluster
+
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, env={"RAYON_NUM_THREADS": "1"}
+    ) as c:
+        runs: dict = {}
+
+        def sweep(name):
+            runs[name] = run_sweep(config, tmp_path / name, scheduler=c.scheduler_address)
+
+        threads = [threading.Thread(target=sweep, args=(name,)) for name in ("a.zarr", "b.zarr")]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join(timeout=300)
+    for name in ("a.zarr", "b.zarr"):
+        assert runs[name].n_computed == config.n_maps()
+        assert_same_store(tmp_path / name, serial_store)

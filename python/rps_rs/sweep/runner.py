@@ -275,31 +275,43 @@ def run_sweep(
 def batches(pending: list, n_workers: int) -> list:
     """The ``(spec, plan)`` pairs of ``pending`` in tasks, in the order they are submitted (and run).
 
-    Each task holds maps of one world-line key, in the order of ``pending``; the keys take turns (in
-    order of first appearance), so that the first tasks, one per worker, integrate or fetch different
-    world lines instead of all waiting for the first key's. A task's size is guided by the maps left:
-    ``ceil(left / (TASKS_PER_WORKER * n_workers))``, at most :data:`MAX_MAPS_PER_TASK`, so that the
-    first tasks are long (Dask's cost per task paid rarely) and the last ones single maps (the workers
-    finish together). Only the scheduling depends on it, never a result.
+    Each task holds maps of one world-line key, in the order of ``pending``. For the first
+    ``IN_FLIGHT_PER_WORKER * n_workers`` tasks (those submitted at once) the keys take turns, so that the
+    first tasks integrate or fetch different world lines instead of all waiting for the first key's;
+    after them the keys follow one another (in order of first appearance), so that each key's world
+    lines are released once its last map is done, not all at the end. A task's size is guided by the
+    maps left: ``ceil(left / (TASKS_PER_WORKER * n_workers))``, at most :data:`MAX_MAPS_PER_TASK`, so
+    that the first tasks are long (Dask's cost per task paid rarely) and the last ones single maps (the
+    workers finish together). Only the scheduling depends on it, never a result.
     """
+    workers = max(1, n_workers)
     by_key: dict = {}
     for pair in pending:
         by_key.setdefault(pair[1].worldlines_key(), []).append(pair)
     queues = [list(reversed(maps)) for maps in by_key.values()]  # popped from the end: in order
     left, out = len(pending), []
-    while queues:
-        for q in queues:
-            size = max(1, min(MAX_MAPS_PER_TASK, -(-left // (TASKS_PER_WORKER * max(1, n_workers)))))
-            out.append([q.pop() for _ in range(min(size, len(q)))])
-            left -= len(out[-1])
+
+    def take(q: list) -> None:
+        nonlocal left
+        size = max(1, min(MAX_MAPS_PER_TASK, -(-left // (TASKS_PER_WORKER * workers))))
+        out.append([q.pop() for _ in range(min(size, len(q)))])
+        left -= len(out[-1])
+
+    while queues and len(out) < IN_FLIGHT_PER_WORKER * workers:  # turns
+        for q in queues[: IN_FLIGHT_PER_WORKER * workers - len(out)]:
+            take(q)
         queues = [q for q in queues if q]
+    for q in queues:  # then one key after another
+        while q:
+            take(q)
     return out
 
 
 def _n_workers(client) -> int:
+    """The cluster's worker count now (0 while none has joined)."""
     try:
-        return len(client.scheduler_info().get("workers", {}))
-    except Exception:  # only the batch size depends on it
+        return len(client.nthreads())
+    except Exception:  # only the scheduling depends on it
         return 1
 
 
@@ -354,9 +366,9 @@ class _Run:
         self.client, self.config, self.path, self.token, self.ready = client, config, path, token, ready
         self.shared = client.scatter(config, broadcast=True)  # one copy per worker, not one per map
         # task keys: Dask learns a duration per key prefix (the part before the first "-" followed by a
-        # non-letter), so lines and batches of each size get their own estimates, and the scheduler
-        # shares the batches out by what they cost
-        self.fingerprint = config.fingerprint()[:12]
+        # non-letter), so lines and batches of each size get their own estimates; the rest holds the
+        # run's token, so that no two runs (two drivers of one config on one scheduler, a rerun while an
+        # old driver lives) share a task, which Dask would otherwise run once for both
         self.lines: dict = {}  # world-line key -> [future, tasks still needing it, plan, submissions]
         self.by_key: dict = {}  # task key -> (its (spec, plan) batch, priority, attempt)
         self.futures: list = []
@@ -368,7 +380,7 @@ class _Run:
         if entry[0] is None or entry[0].status in ("cancelled", "lost", "error"):
             # one integration per key; Dask ships its result to every worker whose maps need it
             index = list(self.lines).index(plan.worldlines_key())  # keys are registered before any submission
-            key = f"rps_lines-{self.fingerprint}-{index}-{entry[3]}"
+            key = f"rps_lines-{self.token}-{index}-{entry[3]}"
             entry[0] = self.client.submit(worldlines_of, plan, key=key, pure=False, retries=RETRIES)
             entry[3] += 1
         return entry[0]
@@ -383,7 +395,7 @@ class _Run:
             self.path,
             self.token,
             self.ready,
-            key=f"rps_maps_{len(specs)}-{self.fingerprint}-{specs[0].key()}-{attempt}",
+            key=f"rps_maps_{len(specs)}-{self.token}-{specs[0].key()}-{attempt}",
             pure=False,
             retries=RETRIES,
             priority=priority,
@@ -394,17 +406,21 @@ class _Run:
 
     def submit_all(self, pending: list) -> None:
         """Plan the batches and submit the first window of them (see :data:`IN_FLIGHT_PER_WORKER`)."""
-        n_workers = _n_workers(self.client)
-        self.queue = [(batch, -i) for i, batch in enumerate(batches(pending, n_workers))]
+        self.queue = [(batch, -i) for i, batch in enumerate(batches(pending, _n_workers(self.client)))]
         for batch, _ in self.queue:
             self.lines.setdefault(batch[0][1].worldlines_key(), [None, 0, batch[0][1], 0])[1] += 1
         self.queue.reverse()  # popped from the end: in the order planned
-        window = max(2, IN_FLIGHT_PER_WORKER * n_workers)
-        self.started = [self.submit_next() for _ in range(min(window, len(self.queue)))]
+        self.top_up()
 
-    def submit_next(self):
-        batch, priority = self.queue.pop()
-        return self.submit(batch, priority, 0)
+    def top_up(self) -> list:
+        """Submit batches until the window (two per worker now, at least two) is full; the new futures."""
+        window = max(2, IN_FLIGHT_PER_WORKER * _n_workers(self.client))
+        new = []
+        while self.queue and len(self.by_key) < window:
+            batch, priority = self.queue.pop()
+            new.append(self.submit(batch, priority, 0))
+        self.started.extend(new)
+        return new
 
     def collect(self, store, n_pending: int, on_progress) -> list:
         """Wait for every batch (resubmitting one the scheduler cancelled); [compute_s, write_s] summed."""
@@ -415,15 +431,15 @@ class _Run:
         results = as_completed(list(self.started), with_results=True)
         for future, result in results:
             batch, priority, attempt = self.by_key.pop(future.key)
-            if self.queue:  # one more batch for each that ends: the workers never run dry, nor get ahead
-                results.add(self.submit_next())
             if isinstance(result, BaseException):
                 # cancelled by the scheduler (e.g. its world lines were lost with a worker): submit again
                 if attempt >= RETRIES:
-                    label = batch[0][0].label()
-                    raise ClusterError(f"map {label} failed {attempt + 1} times on the cluster: {result!r}")
+                    what = ("map " if len(batch) == 1 else "maps ") + "; ".join(spec.label() for spec, _ in batch)
+                    raise ClusterError(f"{what} failed {attempt + 1} times on the cluster: {result!r}")
                 results.add(self.submit(batch, priority, attempt + 1))
                 continue
+            for f in self.top_up():  # the workers never run dry, nor get ahead
+                results.add(f)
             for (spec, _), one in zip(batch, result):
                 times[0] += one["compute_s"]
                 times[1] += one["write_s"]

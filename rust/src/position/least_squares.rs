@@ -529,8 +529,16 @@ impl Iterate {
         }
     }
 
-    fn fix(&self, it: usize, status: Status) -> LsqFix {
-        LsqFix { event: self.event(), residuals: self.r.clone(), iterations: it as u8, status }
+    /// The result at this iterate; its residuals in double-double when the offset is still past
+    /// `RECENTRE_M` (a solve that ended right after a long step: the float64 ones are good to ~eps |y|).
+    fn fix(&self, it: usize, status: Status, g: &[Vec4]) -> LsqFix {
+        let event = self.event();
+        let residuals = if self.y.iter().any(|v| v.abs() > RECENTRE_M) {
+            residuals(&event, g).iter().map(|r| r.hi).collect()
+        } else {
+            self.r.clone()
+        };
+        LsqFix { event, residuals, iterations: it as u8, status }
     }
 }
 
@@ -598,7 +606,7 @@ pub fn locate_lsq(g: &[Vec4], rule: &RootRule) -> LsqFix {
         let sn = sum_sq64(&rn);
         if step <= STEP_TOL * size {
             x.take(yn, step, &mut rn, &mut nn, sn, g);
-            return x.fix(it, st);
+            return x.fix(it, st, g);
         }
         if sn < x.s * (1.0 - S_REL) {
             x.take(yn, step, &mut rn, &mut nn, sn, g);
@@ -610,7 +618,7 @@ pub fn locate_lsq(g: &[Vec4], rule: &RootRule) -> LsqFix {
             // (linearly, rate ~ |r| curvature), float64 rounding steps do not
             x.take(yn, step, &mut rn, &mut nn, sn, g);
             if step > 0.5 * prev_step {
-                return x.fix(it, st);
+                return x.fix(it, st, g);
             }
             (prev_step, moved) = (step, moved + step);
             continue;
@@ -631,7 +639,7 @@ pub fn locate_lsq(g: &[Vec4], rule: &RootRule) -> LsqFix {
         }
         if !accepted {
             // S is at its resolution: the residuals are rounding noise
-            return x.fix(it, st);
+            return x.fix(it, st, g);
         }
     }
     LsqFix::failed(n, MAX_ITER, Status::NoConvergence)

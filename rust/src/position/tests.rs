@@ -837,7 +837,7 @@ fn semi_normal_step_equals_faers_least_squares_solve() {
     let mut rng = Rng(41);
     let mut semi = 0;
     for i in 0..3000 {
-        let n = 4 + i % 9;
+        let n = 4 + (i / 3) % 9;
         let spread = [1.0, 0.3, 0.05][i % 3];
         let dirs = cone_directions(&mut rng, n, spread);
         let r: Vec<f64> = (0..n).map(|_| rng.uniform(-1e3, 1e3)).collect();
@@ -862,7 +862,7 @@ fn semi_normal_factorisations_have_kappa_below_1e6_by_the_singular_values() {
     let mut rng = Rng(7);
     let (mut normal, mut qr, mut deficient) = (0, 0, 0);
     for i in 0..4000 {
-        let n = 4 + i % 9;
+        let n = 4 + (i / 9) % 9;
         // directions within a cone of half-width `spread` around +z: kappa grows as spread falls
         let spread = 10f64.powi(-((i % 9) as i32));
         let dirs = cone_directions(&mut rng, n, spread);
