@@ -83,8 +83,10 @@ def _deliver(config: SweepConfig, spec: MapSpec, arrays: dict, compute_s: float,
     return {"marker": marker, "compute_s": compute_s, "write_s": time.perf_counter() - t}
 
 
-#: Seconds a worker waits for the driver's word that the store exists (then it looks for itself).
-READY_TIMEOUT_S = 300.0
+#: Seconds a worker waits for the driver's word that the store exists, then it looks for the run's token file
+#: itself (and, not seeing it, hands the arrays back): the store takes well under a second to create, and a
+#: driver that died meanwhile holds a worker's thread no longer than this.
+READY_TIMEOUT_S = 60.0
 _READY: set = set()  # events seen set, in this process
 
 
