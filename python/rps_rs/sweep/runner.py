@@ -307,10 +307,11 @@ def batches(pending: list, n_workers: int) -> list:
     return out
 
 
-def _n_workers(client) -> int:
-    """The cluster's worker count now (0 while none has joined)."""
+def _task_slots(client) -> int:
+    """The cluster's worker threads now, each a task slot (0 while no worker has joined); the batches
+    and the in-flight window count them as "workers" (one thread each for a LocalCluster)."""
     try:
-        return len(client.nthreads())
+        return sum(client.nthreads().values())
     except Exception:  # only the scheduling depends on it
         return 1
 
@@ -406,15 +407,15 @@ class _Run:
 
     def submit_all(self, pending: list) -> None:
         """Plan the batches and submit the first window of them (see :data:`IN_FLIGHT_PER_WORKER`)."""
-        self.queue = [(batch, -i) for i, batch in enumerate(batches(pending, _n_workers(self.client)))]
+        self.queue = [(batch, -i) for i, batch in enumerate(batches(pending, _task_slots(self.client)))]
         for batch, _ in self.queue:
             self.lines.setdefault(batch[0][1].worldlines_key(), [None, 0, batch[0][1], 0])[1] += 1
         self.queue.reverse()  # popped from the end: in the order planned
         self.top_up()
 
     def top_up(self) -> list:
-        """Submit batches until the window (two per worker now, at least two) is full; the new futures."""
-        window = max(2, IN_FLIGHT_PER_WORKER * _n_workers(self.client))
+        """Submit batches until the window (two per worker thread now, at least two) is full; the new futures."""
+        window = max(2, IN_FLIGHT_PER_WORKER * _task_slots(self.client))
         new = []
         while self.queue and len(self.by_key) < window:
             batch, priority = self.queue.pop()

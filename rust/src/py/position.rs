@@ -109,14 +109,39 @@ fn all_in_view_lines(name: &str, wl: &WorldLines) -> PyResult<Vec<Arc<dyn WorldL
 }
 
 /// Proper times (M*N, 2) of M users and N satellites, user-major.
-fn user_taus(name: &str, flat: Vec<DD>, k: usize) -> PyResult<Vec<Vec<DD>>> {
+fn user_taus(name: &str, flat: Vec<DD>, k: usize) -> PyResult<UserTaus> {
     if !flat.len().is_multiple_of(k) {
         return Err(PyValueError::new_err(format!(
             "{name}: expected a multiple of {k} rows (one per world line), got {}",
             flat.len()
         )));
     }
-    Ok(flat.chunks_exact(k).map(|c| c.to_vec()).collect())
+    Ok(UserTaus { flat, k })
+}
+
+/// Users' proper times, k per user, user-major: `taus[i]` is user i's
+/// (one allocation for all users, not one per user).
+struct UserTaus {
+    flat: Vec<DD>,
+    k: usize,
+}
+
+impl UserTaus {
+    fn len(&self) -> usize {
+        self.flat.len() / self.k
+    }
+
+    /// Each user's proper times, in user order.
+    fn iter(&self) -> std::slice::ChunksExact<'_, DD> {
+        self.flat.chunks_exact(self.k)
+    }
+}
+
+impl std::ops::Index<usize> for UserTaus {
+    type Output = [DD];
+    fn index(&self, i: usize) -> &[DD] {
+        &self.flat[i * self.k..(i + 1) * self.k]
+    }
 }
 
 /// The per-user satellite mask (M*N,) bool of the all-in-view kernels, checked.
