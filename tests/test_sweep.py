@@ -548,23 +548,20 @@ def test_maps_computed_before_the_store_is_ready_are_kept_and_written_once_it_is
 
 
 def test_two_sweeps_of_one_config_on_one_scheduler_at_once_each_equal_the_serial_store(tmp_path, serial_store, config):
-    """Oracle: the serial store, bit for bit, for both: two drivers of one config never share a task.
-    (Worker processes, as a real cluster has: in-process workers would use a driver's client as theirs.)"""
+    """Oracle: the serial store, bit for bit, for both: two drivers of one config (this process and an
+    `rps-rs sweep` process) on one scheduler at the same time never share a task."""
     from distributed import LocalCluster
 
+    cfg = tmp_path / "sweep.toml"
+    cfg.write_text(toml(GRID))
     with LocalCluster(
         n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, env={"RAYON_NUM_THREADS": "1"}
     ) as c:
-        runs: dict = {}
-
-        def sweep(name):
-            runs[name] = run_sweep(config, tmp_path / name, scheduler=c.scheduler_address)
-
-        threads = [threading.Thread(target=sweep, args=(name,)) for name in ("a.zarr", "b.zarr")]
-        for t in threads:
-            t.start()
-        for t in threads:
-            t.join(timeout=300)
+        argv = [sys.executable, "-m", "rps_rs", "sweep", str(cfg), "--out", str(tmp_path / "b.zarr")]
+        other = subprocess.Popen([*argv, "--scheduler", c.scheduler_address, "--no-progress"], stderr=subprocess.PIPE)
+        run = run_sweep(config, tmp_path / "a.zarr", scheduler=c.scheduler_address)
+        _, err = other.communicate(timeout=300)
+    assert other.returncode == 0, err
+    assert run.n_computed == config.n_maps()
     for name in ("a.zarr", "b.zarr"):
-        assert runs[name].n_computed == config.n_maps()
         assert_same_store(tmp_path / name, serial_store)

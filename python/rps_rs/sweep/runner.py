@@ -365,7 +365,9 @@ class _Run:
 
     def __init__(self, client, config: SweepConfig, path: str, token: str, ready: str):
         self.client, self.config, self.path, self.token, self.ready = client, config, path, token, ready
-        self.shared = client.scatter(config, broadcast=True)  # one copy per worker, not one per map
+        # one copy per worker, not one per map; its own key (hash=False), so that two runs of one config
+        # on one scheduler never share it (one driver closing would release the other's)
+        self.shared = client.scatter(config, broadcast=True, hash=False)
         # task keys: Dask learns a duration per key prefix (the part before the first "-" followed by a
         # non-letter), so lines and batches of each size get their own estimates; the rest holds the
         # run's token, so that no two runs (two drivers of one config on one scheduler, a rerun while an

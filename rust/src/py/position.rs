@@ -5,7 +5,7 @@
 //! of the whole result), so no per-user result is collected on the way.
 
 use super::light::{rust_light, ShapiroLight};
-use super::worldlines::{read_dd_column, WorldLines};
+use super::worldlines::{dd_rows, WorldLines};
 use crate::dd::DD;
 use crate::position::batch::{
     emission_events, emission_positions, fix_from, fix_on, u_error_on, with_threads, Fix, Lights, UError,
@@ -29,11 +29,11 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use std::sync::Arc;
 
-fn quads<T: Copy, const K: usize>(name: &str, flat: &[T]) -> PyResult<Vec<[T; K]>> {
-    if !flat.len().is_multiple_of(K) {
-        return Err(PyValueError::new_err(format!("{name}: expected a multiple of {K} rows, got {}", flat.len())));
+fn quads<'a, T, const K: usize>(name: &str, flat: &'a [T]) -> PyResult<&'a [[T; K]]> {
+    match flat.as_chunks::<K>() {
+        (groups, []) => Ok(groups),
+        _ => Err(PyValueError::new_err(format!("{name}: expected a multiple of {K} rows, got {}", flat.len()))),
     }
-    Ok(flat.chunks_exact(K).map(|c| std::array::from_fn(|i| c[i])).collect())
 }
 
 fn four_lines(name: &str, wl: &WorldLines) -> PyResult<Vec<Arc<dyn WorldLine>>> {
@@ -109,7 +109,7 @@ fn all_in_view_lines(name: &str, wl: &WorldLines) -> PyResult<Vec<Arc<dyn WorldL
 }
 
 /// Proper times (M*N, 2) of M users and N satellites, user-major.
-fn user_taus(name: &str, flat: Vec<DD>, k: usize) -> PyResult<UserTaus> {
+fn user_taus<'a>(name: &str, flat: &'a [DD], k: usize) -> PyResult<UserTaus<'a>> {
     if !flat.len().is_multiple_of(k) {
         return Err(PyValueError::new_err(format!(
             "{name}: expected a multiple of {k} rows (one per world line), got {}",
@@ -120,13 +120,13 @@ fn user_taus(name: &str, flat: Vec<DD>, k: usize) -> PyResult<UserTaus> {
 }
 
 /// Users' proper times, k per user, user-major: `taus[i]` is user i's
-/// (one allocation for all users, not one per user).
-struct UserTaus {
-    flat: Vec<DD>,
+/// (slices of the input, not one allocation per user).
+struct UserTaus<'a> {
+    flat: &'a [DD],
     k: usize,
 }
 
-impl UserTaus {
+impl UserTaus<'_> {
     fn len(&self) -> usize {
         self.flat.len() / self.k
     }
@@ -137,7 +137,7 @@ impl UserTaus {
     }
 }
 
-impl std::ops::Index<usize> for UserTaus {
+impl std::ops::Index<usize> for UserTaus<'_> {
     type Output = [DD];
     fn index(&self, i: usize) -> &[DD] {
         &self.flat[i * self.k..(i + 1) * self.k]
@@ -217,7 +217,8 @@ fn xt_emission(
     light: Option<Bound<'_, ShapiroLight>>,
 ) -> PyResult<()> {
     let light = rust_light(light.as_ref());
-    let ev: Vec<Vec4> = quads("events", &read_dd_column("events", &events)?)?;
+    let ev_rows = dd_rows("events", &events)?;
+    let ev: &[Vec4] = quads("events", &ev_rows)?;
     let only = user_mask(only.as_ref(), ev.len(), lines.lines.len()).map_err(|_| {
         PyValueError::new_err(format!("only: expected {} C-contiguous bool flags", ev.len() * lines.lines.len()))
     })?;
@@ -347,7 +348,7 @@ fn rules(
 ) -> PyResult<impl Fn(usize) -> RootRule + Sync + Send> {
     let orient: Option<Vec<i8>> = orientation.map(|o| o.as_array().to_vec());
     let refs_ev: Option<Vec<Vec4>> = match reference {
-        Some(r) => Some(quads("reference", &read_dd_column("reference", &r)?)?),
+        Some(r) => Some(quads::<DD, 4>("reference", &dd_rows("reference", &r)?)?.to_vec()),
         None => None,
     };
     if orient.as_ref().is_some_and(|o| o.len() != n) || refs_ev.as_ref().is_some_and(|r| r.len() != n) {
@@ -379,7 +380,8 @@ fn tx_locate(
     light: Option<Bound<'_, ShapiroLight>>,
 ) -> PyResult<()> {
     let light = rust_light(light.as_ref());
-    let taus: Vec<[DD; 4]> = quads("tau", &read_dd_column("tau", &tau)?)?;
+    let tau_rows = dd_rows("tau", &tau)?;
+    let taus: &[[DD; 4]] = quads("tau", &tau_rows)?;
     let n = taus.len();
     let ls = four_lines("lines", lines)?;
     let rule = rules(n, orientation, reference)?;
@@ -438,9 +440,9 @@ fn tx_from_events(
     light: Option<Bound<'_, ShapiroLight>>,
 ) -> PyResult<()> {
     let light = rust_light(light.as_ref());
-    let flat = read_dd_column("g", &g)?;
-    let ev: Vec<Vec4> = quads("g", &flat)?;
-    let groups: Vec<[Vec4; 4]> = quads("g", &ev)?;
+    let flat = dd_rows("g", &g)?;
+    let ev: &[Vec4] = quads("g", &flat)?;
+    let groups: &[[Vec4; 4]] = quads("g", ev)?;
     let n = groups.len();
     let rule = rules(n, orientation, reference)?;
     fill_fixes(py, threads, n, chunk, &out, |i| fix_on(Ok(groups[i]), &rule(i), light.as_ref()))
@@ -462,8 +464,10 @@ fn emission_geometry(
     chunk: usize,
     threads: Option<usize>,
 ) -> PyResult<()> {
-    let ev: Vec<Vec4> = quads("events", &read_dd_column("events", &events)?)?;
-    let taus: Vec<[DD; 4]> = quads("tau", &read_dd_column("tau", &tau)?)?;
+    let ev_rows = dd_rows("events", &events)?;
+    let ev: &[Vec4] = quads("events", &ev_rows)?;
+    let tau_rows = dd_rows("tau", &tau)?;
+    let taus: &[[DD; 4]] = quads("tau", &tau_rows)?;
     let (mut jacobian, mut vt, mut status) = (rw("jacobian", &jacobian)?, rw("vt", &vt)?, rw("status", &status)?);
     if ev.len() != taus.len() {
         return Err(PyValueError::new_err(format!("events and tau: {} and {} users", ev.len(), taus.len())));
@@ -517,7 +521,8 @@ fn u_errors(
     tx_light: Option<Bound<'_, ShapiroLight>>,
 ) -> PyResult<()> {
     let (xt_light, tx_light) = (rust_light(xt_light.as_ref()), rust_light(tx_light.as_ref()));
-    let ev: Vec<Vec4> = quads("events", &read_dd_column("events", &events)?)?;
+    let ev_rows = dd_rows("events", &events)?;
+    let ev: &[Vec4] = quads("events", &ev_rows)?;
     let (mut tau, mut out) = (rw("tau", &tau)?, fix_rw(&out)?);
     let (mut delta_d, mut delta_t) = (rw("delta_d", &delta_d)?, rw("delta_t", &delta_t)?);
     let (mut jacobian, mut vt) = (rw("jacobian", &jacobian)?, rw("vt", &vt)?);
@@ -587,7 +592,8 @@ fn lsq_locate(
 ) -> PyResult<()> {
     let ls = all_in_view_lines("lines", lines)?;
     let k = ls.len();
-    let taus = user_taus("tau", read_dd_column("tau", &tau)?, k)?;
+    let tau_rows = dd_rows("tau", &tau)?;
+    let taus = user_taus("tau", &tau_rows, k)?;
     let n = taus.len();
     let rule = rules(n, orientation, reference)?;
     let mask = user_mask(mask.as_ref(), n, k)?;
@@ -653,7 +659,8 @@ fn emission_dop(
 ) -> PyResult<()> {
     let ls = all_in_view_lines("lines", lines)?;
     let k = ls.len();
-    let ev: Vec<Vec4> = quads("events", &read_dd_column("events", &events)?)?;
+    let ev_rows = dd_rows("events", &events)?;
+    let ev: &[Vec4] = quads("events", &ev_rows)?;
     let pts = match points.as_ref() {
         None => None,
         Some(p) => {
@@ -668,7 +675,8 @@ fn emission_dop(
             Some(flat)
         }
     };
-    let taus = user_taus("tau", read_dd_column("tau", &tau)?, k)?;
+    let tau_rows = dd_rows("tau", &tau)?;
+    let taus = user_taus("tau", &tau_rows, k)?;
     if ev.len() != taus.len() {
         return Err(PyValueError::new_err(format!("events and tau: {} and {} users", ev.len(), taus.len())));
     }
@@ -759,8 +767,10 @@ fn select_tuples(
             tl.len()
         )));
     }
-    let ev: Vec<Vec4> = quads("events", &read_dd_column("events", &events)?)?;
-    let taus = user_taus("tau", read_dd_column("tau", &tau)?, k)?;
+    let ev_rows = dd_rows("events", &events)?;
+    let ev: &[Vec4] = quads("events", &ev_rows)?;
+    let tau_rows = dd_rows("tau", &tau)?;
+    let taus = user_taus("tau", &tau_rows, k)?;
     let vis = visible.as_slice().map_err(|_| PyValueError::new_err("visible: expected a C-contiguous array"))?;
     if taus.len() != ev.len() || vis.len() != ev.len() * k {
         return Err(PyValueError::new_err(format!(

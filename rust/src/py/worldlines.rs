@@ -363,6 +363,24 @@ impl WorldLines {
     }
 }
 
+/// (N, 2) (hi, lo) rows as `DD`s, checked: the array's own memory when it is
+/// C-contiguous (no copy), else a copy (`read_dd_column`).
+pub fn dd_rows<'a>(name: &str, a: &'a PyReadonlyArray2<'_, f64>) -> PyResult<std::borrow::Cow<'a, [DD]>> {
+    const _: () = assert!(std::mem::size_of::<DD>() == 16 && std::mem::align_of::<DD>() == 8);
+    if a.as_array().ncols() != 2 {
+        return read_dd_column(name, a).map(std::borrow::Cow::Owned); // its shape error
+    }
+    match a.as_slice() {
+        // SAFETY: DD is #[repr(C)] { hi: f64, lo: f64 } (size 16, align 8, no padding, asserted
+        // above) and `DD::from_parts` is the identity on the pair, so the C-order rows (hi, lo) of
+        // the array are the `DD`s `read_dd_column` would build; the slice's length is even (2 columns)
+        Ok(s) => {
+            Ok(std::borrow::Cow::Borrowed(unsafe { std::slice::from_raw_parts(s.as_ptr().cast::<DD>(), s.len() / 2) }))
+        }
+        Err(_) => read_dd_column(name, a).map(std::borrow::Cow::Owned),
+    }
+}
+
 /// Helper for other binding modules: (N, 2) array -> Vec<DD> with a shape check.
 pub fn read_dd_column(name: &str, a: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<DD>> {
     let v = a.as_array();
