@@ -177,8 +177,8 @@ struct Centre {
 
 impl Centre {
     fn new(c: Vec4, g: &[Vec4]) -> Centre {
-        let mut cen = Centre { c, d: Vec::with_capacity(g.len()), rho: Vec::with_capacity(g.len()), r: Vec::new() };
-        cen.r.reserve(g.len());
+        let k = g.len();
+        let mut cen = Centre { c, d: Vec::with_capacity(k), rho: Vec::with_capacity(k), r: Vec::with_capacity(k) };
         cen.move_to(c, g);
         cen
     }
@@ -275,21 +275,34 @@ fn normal_factor(n: &[[f64; 3]]) -> Option<[[f64; 4]; 4]> {
     cholesky_in_place(m, LltRegularization::default(), faer::Parallelism::None, stack, Default::default()).ok()?;
     let l: [[f64; 4]; 4] = std::array::from_fn(|i| std::array::from_fn(|j| if j <= i { g[j * 4 + i] } else { 0.0 }));
     // ||L^-1||_F^2, column by column: L y = e_k
-    let mut inv_sq = 0.0;
-    for k in 0..4 {
-        let mut y = [0.0f64; 4];
-        for i in k..4 {
-            let e = if i == k { 1.0 } else { 0.0 };
-            y[i] = (e - (k..i).map(|j| l[i][j] * y[j]).sum::<f64>()) / l[i][i];
-            inv_sq += y[i] * y[i];
-        }
-    }
+    let inv_sq: f64 = (0..4)
+        .map(|k| solve_lower(&l, std::array::from_fn(|i| if i == k { 1.0 } else { 0.0 })))
+        .map(|y| y.iter().map(|v| v * v).sum::<f64>())
+        .sum();
     let kappa_sq = trace * inv_sq;
     #[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN fails the cut
     if !(kappa_sq <= 0.5 / (SEMI_NORMAL_TOL * SEMI_NORMAL_TOL)) {
         return None;
     }
     Some(l)
+}
+
+/// w with L w = b, L lower triangular (`l[i][j]`, j <= i), by forward substitution.
+fn solve_lower(l: &[[f64; 4]; 4], b: [f64; 4]) -> [f64; 4] {
+    let mut w = [0.0; 4];
+    for i in 0..4 {
+        w[i] = (b[i] - (0..i).map(|k| l[i][k] * w[k]).sum::<f64>()) / l[i][i];
+    }
+    w
+}
+
+/// x with L^T x = w, by back substitution.
+fn solve_lower_transposed(l: &[[f64; 4]; 4], w: [f64; 4]) -> [f64; 4] {
+    let mut x = [0.0; 4];
+    for i in (0..4).rev() {
+        x[i] = (w[i] - (i + 1..4).map(|k| l[k][i] * x[k]).sum::<f64>()) / l[i][i];
+    }
+    x
 }
 
 /// Factors J with rows (1, -n_A) (see `Factored`), or Err(RankDeficient)
@@ -321,15 +334,7 @@ pub(crate) fn gn_step(f: &Factored, r: &[f64], n: &[[f64; 3]]) -> Result<[f64; 4
                     b[k + 1] += na[k] * ra;
                 }
             }
-            let mut w = [0.0; 4];
-            for i in 0..4 {
-                w[i] = (b[i] - (0..i).map(|k| l[i][k] * w[k]).sum::<f64>()) / l[i][i];
-            }
-            let mut dx = [0.0; 4];
-            for i in (0..4).rev() {
-                dx[i] = (w[i] - (i + 1..4).map(|k| l[k][i] * dx[k]).sum::<f64>()) / l[i][i];
-            }
-            dx
+            solve_lower_transposed(l, solve_lower(l, b))
         }
         Factored::Qr(qr) => faer_solve(qr, r),
     };
@@ -498,11 +503,21 @@ struct Iterate {
 impl Iterate {
     fn at_centre(cen: Centre) -> Iterate {
         let k = cen.d.len();
-        let (mut r, mut n) = (vec![0.0; k], vec![[0.0; 3]; k]);
-        let y = [0.0; 4];
-        cen.at(&y, &mut r, &mut n);
-        let s = sum_sq64(&r);
-        Iterate { cen, y, r, n, s }
+        let mut x = Iterate { cen, y: [0.0; 4], r: vec![0.0; k], n: vec![[0.0; 3]; k], s: 0.0 };
+        x.at_offset_zero();
+        x
+    }
+
+    /// The iterate at its centre itself (y = 0): residuals, unit vectors and S there.
+    fn at_offset_zero(&mut self) {
+        self.y = [0.0; 4];
+        self.cen.at(&self.y, &mut self.r, &mut self.n);
+        self.s = sum_sq64(&self.r);
+    }
+
+    /// Some component of the offset y is beyond `lim` (m).
+    fn offset_past(&self, lim: f64) -> bool {
+        self.y.iter().any(|v| v.abs() > lim)
     }
 
     /// The event c + y in double-double.
@@ -519,13 +534,10 @@ impl Iterate {
         std::mem::swap(&mut self.r, r);
         std::mem::swap(&mut self.n, n);
         self.s = s;
-        let far = |lim: f64| y.iter().any(|v| v.abs() > lim);
-        if far(RECENTRE_FAR_M) || (step <= RECENTRE_STEP_M && far(RECENTRE_M)) {
+        if self.offset_past(RECENTRE_FAR_M) || (step <= RECENTRE_STEP_M && self.offset_past(RECENTRE_M)) {
             let c = self.event();
             self.cen.move_to(c, g);
-            self.y = [0.0; 4];
-            self.cen.at(&self.y, &mut self.r, &mut self.n);
-            self.s = sum_sq64(&self.r);
+            self.at_offset_zero();
         }
     }
 
@@ -533,7 +545,7 @@ impl Iterate {
     /// `RECENTRE_M` (a solve that ended right after a long step: the float64 ones are good to ~eps |y|).
     fn fix(&self, it: usize, status: Status, g: &[Vec4]) -> LsqFix {
         let event = self.event();
-        let residuals = if self.y.iter().any(|v| v.abs() > RECENTRE_M) {
+        let residuals = if self.offset_past(RECENTRE_M) {
             residuals(&event, g).iter().map(|r| r.hi).collect()
         } else {
             self.r.clone()
