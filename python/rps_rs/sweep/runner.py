@@ -5,16 +5,18 @@ scheduler (or starts a :class:`distributed.LocalCluster` of worker processes),
 then creates or reopens the store and submits the maps that are not yet done
 and verified. The world lines of each key are one task
 (:func:`rps_rs.sweep.worker.worldlines_of`), integrated once and shipped to
-the workers whose maps need them; each map is one task
-(:func:`rps_rs.sweep.task.map_task`) that computes it and, on a worker that
-sees the store (its machine or a shared file system), writes its chunks,
-reads them back, verifies them and writes the marker last, returning only
-the marker; a worker that does not see the store returns the arrays and this
-process writes them. Maps of one world-line key go to the workers in batches
-(:func:`batches`: a few tasks per worker, so that Dask's cost per task is paid
-per batch while the workers stay evenly loaded); every map is still its own
-chunk and marker. The store and its metadata are created here before any
-task. Dask retries a map whose worker died (``retries``); a map counts only
+the workers whose maps need them; the maps of one key go to the workers in
+batches, one task each (:func:`batches`, :func:`rps_rs.sweep.task.maps_task`:
+a few tasks per worker, so that Dask's cost per task is paid per batch while
+the workers stay evenly loaded, at most two per worker thread submitted at a
+time). A task computes its maps and, on a worker that sees the store (its
+machine or a shared file system), writes each map's chunks, reads them back,
+verifies them and writes its marker last, returning only the markers; a
+worker that does not see the store returns the arrays and this process
+writes them. The store and its metadata are created here: an existing store
+is opened and verified before any task (it decides what is pending), a new
+one while the first maps compute (workers write only once it exists). Dask
+retries a map whose worker died (``retries``); a map counts only
 once its marker verifies, so Ctrl-C or a killed process leaves a store that a
 rerun completes.
 """
@@ -27,7 +29,7 @@ import re
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Optional
+from typing import Any, Callable, Optional
 
 from ..errors import ClusterError, OutputError
 from ..io import outputs
@@ -360,11 +362,21 @@ def _distributed(client, config: SweepConfig, target, specs, plans, on_progress)
             store.end_run(token)
 
 
+@dataclass
+class _Lines:
+    """The world-line task of one key in a run."""
+
+    index: int  # the key's place in the run (its task key's)
+    future: Any = None
+    tasks: int = 0  # batches (submitted or queued) still needing it
+    submissions: int = 0
+
+
 class _Run:
     """One run's tasks on the cluster: the world lines of each key, the maps in batches, their results."""
 
     def __init__(self, client, config: SweepConfig, path: str, token: str, ready: str):
-        self.client, self.config, self.path, self.token, self.ready = client, config, path, token, ready
+        self.client, self.path, self.token, self.ready = client, path, token, ready
         # one copy per worker, not one per map; its own key (hash=False), so that two runs of one config
         # on one scheduler never share it (one driver closing would release the other's)
         self.shared = client.scatter(config, broadcast=True, hash=False)
@@ -372,21 +384,19 @@ class _Run:
         # non-letter), so lines and batches of each size get their own estimates; the rest holds the
         # run's token, so that no two runs (two drivers of one config on one scheduler, a rerun while an
         # old driver lives) share a task, which Dask would otherwise run once for both
-        self.lines: dict = {}  # world-line key -> [future, tasks still needing it, plan, submissions]
+        self.lines: dict = {}  # world-line key -> _Lines
         self.by_key: dict = {}  # task key -> (its (spec, plan) batch, priority, attempt)
-        self.futures: list = []
+        self.futures: list = []  # every task submitted (lines aside)
         self.queue: list = []  # (batch, priority) not yet submitted, the next one last
-        self.started: list = []
 
     def lines_future(self, plan):
         entry = self.lines[plan.worldlines_key()]
-        if entry[0] is None or entry[0].status in ("cancelled", "lost", "error"):
+        if entry.future is None or entry.future.status in ("cancelled", "lost", "error"):
             # one integration per key; Dask ships its result to every worker whose maps need it
-            index = list(self.lines).index(plan.worldlines_key())  # keys are registered before any submission
-            key = f"rps_lines-{self.token}-{index}-{entry[3]}"
-            entry[0] = self.client.submit(worldlines_of, plan, key=key, pure=False, retries=RETRIES)
-            entry[3] += 1
-        return entry[0]
+            key = f"rps_lines-{self.token}-{entry.index}-{entry.submissions}"
+            entry.future = self.client.submit(worldlines_of, plan, key=key, pure=False, retries=RETRIES)
+            entry.submissions += 1
+        return entry.future
 
     def submit(self, batch: list, priority: int, attempt: int):
         specs = tuple(spec for spec, _ in batch)
@@ -411,7 +421,8 @@ class _Run:
         """Plan the batches and submit the first window of them (see :data:`IN_FLIGHT_PER_WORKER`)."""
         self.queue = [(batch, -i) for i, batch in enumerate(batches(pending, _task_slots(self.client)))]
         for batch, _ in self.queue:
-            self.lines.setdefault(batch[0][1].worldlines_key(), [None, 0, batch[0][1], 0])[1] += 1
+            key = batch[0][1].worldlines_key()
+            self.lines.setdefault(key, _Lines(index=len(self.lines))).tasks += 1
         self.queue.reverse()  # popped from the end: in the order planned
         self.top_up()
 
@@ -422,7 +433,6 @@ class _Run:
         while self.queue and len(self.by_key) < window:
             batch, priority = self.queue.pop()
             new.append(self.submit(batch, priority, 0))
-        self.started.extend(new)
         return new
 
     def collect(self, store, n_pending: int, on_progress) -> list:
@@ -431,7 +441,7 @@ class _Run:
 
         done = 0
         times = [0.0, 0.0]
-        results = as_completed(list(self.started), with_results=True)
+        results = as_completed(list(self.futures), with_results=True)
         for future, result in results:
             batch, priority, attempt = self.by_key.pop(future.key)
             if isinstance(result, BaseException):
@@ -453,12 +463,12 @@ class _Run:
             future.release()
             done += len(batch)
             entry = self.lines[batch[0][1].worldlines_key()]
-            entry[1] -= 1
-            if entry[1] == 0:
-                entry[0].release()  # no map needs these world lines any more
+            entry.tasks -= 1
+            if entry.tasks == 0:
+                entry.future.release()  # no map needs these world lines any more
             if on_progress is not None:
                 on_progress(done, n_pending)
         return times
 
     def cancel(self) -> None:
-        self.client.cancel(self.futures + [e[0] for e in self.lines.values() if e[0] is not None])
+        self.client.cancel(self.futures + [e.future for e in self.lines.values() if e.future is not None])

@@ -66,12 +66,7 @@ def map_task(
         ``compute_s`` and ``write_s`` (seconds in this task), and either ``marker`` (written here:
         index, coords, SHA-256 per variable) or ``arrays`` (not written: the driver writes them).
     """
-    t0 = time.perf_counter()
-    arrays = compute_map(config, spec, lines)
-    compute_s = time.perf_counter() - t0
-    if ready is not None:
-        _wait_ready(ready)
-    return _deliver(config, spec, arrays, compute_s, path, token)
+    return maps_task(config, (spec,), lines, path, token, ready)[0]
 
 
 def _deliver(config: SweepConfig, spec: MapSpec, arrays: dict, compute_s: float, path, token) -> dict:
@@ -112,7 +107,7 @@ def _wait_ready(event: str) -> None:
 def maps_task(
     config: SweepConfig, specs: tuple, lines, path: Optional[str], token: Optional[str], ready: Optional[str] = None
 ) -> list:
-    """:func:`map_task` for each map of ``specs`` (maps sharing ``lines``), in order; its results in a list.
+    """:func:`map_task`'s result for each map of ``specs`` (maps sharing ``lines``), in order, in a list.
 
     ``ready``: the Dask event the driver sets once the store and the run's token file exist (None: they
     already did when the task was submitted). Maps computed before it is set are kept and written as
