@@ -40,7 +40,8 @@ its tail, fixed costs that a longer sweep spreads over more maps):
 
 B the seconds inside tasks (the task stream's compute intervals: computing,
 writing, reading back, waiting for the store) and G the gaps between one
-worker's consecutive tasks (scheduling, transfers of results and world lines). Targets of the issue: ours <= 0.6x the
+worker's consecutive tasks (scheduling, transfers of results and world lines).
+Targets of the issue: ours <= 0.6x the
 serial run; overhead <= 10 % for maps of >= 12 288 users.
 
     python benchmarks/bench_sweep.py [--repeats 2] [--quick]
@@ -85,15 +86,16 @@ def grid(quick: bool) -> dict:
     }
 
 
-def _task_times(client, since: float) -> tuple[float, float]:
-    """(seconds the workers spent in world-line tasks, seconds between consecutive tasks of one worker)
-    since ``since``, from the scheduler's task stream: the lines' compute, and the gaps of the steady
-    state (a worker's time before its first task and after its last is not in them)."""
-    lines_s, spans = 0.0, {}
+def _task_times(client, since: float) -> tuple[float, float, float]:
+    """(seconds the workers spent in world-line tasks, seconds inside any task, seconds between consecutive
+    tasks of one worker) since ``since``, from the scheduler's task stream: the lines' compute, B and G of
+    the steady state (a worker's time before its first task and after its last is in neither)."""
+    lines_s, busy_s, spans = 0.0, 0.0, {}
     for task in client.get_task_stream(start=since):
         for ss in task.get("startstops", ()):
             if ss["action"] != "compute":
                 continue
+            busy_s += ss["stop"] - ss["start"]
             spans.setdefault(task.get("worker"), []).append((ss["start"], ss["stop"]))
             if str(task.get("key", "")).startswith("rps_lines-"):  # map tasks time their computing themselves
                 lines_s += ss["stop"] - ss["start"]
@@ -104,17 +106,7 @@ def _task_times(client, since: float) -> tuple[float, float]:
         for start, stop in intervals[1:]:
             gaps += max(0.0, start - end)
             end = max(end, stop)
-    return lines_s, gaps
-
-
-def _busy_s(client, since: float) -> float:
-    """Seconds the workers spent inside tasks since ``since`` (the task stream's compute intervals)."""
-    return sum(
-        ss["stop"] - ss["start"]
-        for task in client.get_task_stream(start=since)
-        for ss in task.get("startstops", ())
-        if ss["action"] == "compute"
-    )
+    return lines_s, busy_s, gaps
 
 
 def serial_s(quick: bool, work: Path) -> float:
@@ -166,13 +158,13 @@ def measure(quick: bool = False, repeats: int = 2) -> dict:
             run = run_sweep(config, work / f"ours-{r}.zarr", scheduler=cluster.scheduler_address)
             ours = time.perf_counter() - t
             time.sleep(1.0)  # the task stream's records arrive after the results
-            lines_s, gaps = _task_times(client, since)
+            lines_s, busy_s, gaps = _task_times(client, since)
             compute = run.compute_s + lines_s
             if ours < best["ours"]:
                 best["ours"] = ours
                 overhead = (WORKERS * ours - compute) / compute
                 write_share = run.write_s / compute
-                steady = (_busy_s(client, since) + gaps - compute) / compute
+                steady = (busy_s + gaps - compute) / compute
             t = time.perf_counter()
             run_sweep(config, work / f"peer-{r}.zarr", workers=0)
             best["peer"] = min(best["peer"], time.perf_counter() - t)
