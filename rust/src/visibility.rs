@@ -52,15 +52,19 @@ pub struct Receiver {
     pub itrs: Vector3<f64>,
     pub enu: Matrix3<f64>,
     pub c2t: Matrix3<f64>,
+    /// Every entry above is finite (checked once, not per emission point).
+    finite: bool,
 }
 
 impl Receiver {
     pub fn new(itrs: [f64; 3], lat: f64, lon: f64, c2t: [[f64; 3]; 3]) -> Receiver {
-        Receiver { itrs: Vector3::from(itrs), enu: enu_frame(lat, lon), c2t: Matrix3::from_fn(|i, j| c2t[i][j]) }
+        let (itrs, enu, c2t) = (Vector3::from(itrs), enu_frame(lat, lon), Matrix3::from_fn(|i, j| c2t[i][j]));
+        let finite = itrs.iter().chain(enu.iter()).chain(c2t.iter()).all(|v| v.is_finite());
+        Receiver { itrs, enu, c2t, finite }
     }
 
     fn finite(&self) -> bool {
-        self.itrs.iter().chain(self.enu.iter()).chain(self.c2t.iter()).all(|v| v.is_finite())
+        self.finite
     }
 
     /// The point `s_gcrs` in the Earth-fixed frame, and its offset from the

@@ -72,7 +72,7 @@ where
 /// `fill` for the kernels that compute consecutive elements together
 /// (`par_fill_batched`): sizes = (elements, chunk, batch), out = the
 /// columns and their widths.
-fn fill_batched<T, C, W>(
+pub(super) fn fill_batched<T, C, W>(
     py: Python<'_>,
     threads: Option<usize>,
     sizes: (usize, usize, usize),

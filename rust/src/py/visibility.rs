@@ -4,7 +4,7 @@
 //! radians, c2t (M, 9) row-major matrices, emission (M * N, 3) GCRS m);
 //! results are written into preallocated flat (M * N,) outputs.
 
-use super::position::fill;
+use super::position::{fill, fill_batched};
 use crate::position::fill::{Cols, Widths};
 use crate::visibility::{may_rise_above, sight, visible, Mask, Receiver, RECEIVER_TOL_M, WGS84_A_M, WGS84_B_M};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2, PyReadwriteArray1, PyUntypedArrayMethods};
@@ -20,12 +20,32 @@ fn rows<const K: usize>(name: &str, a: &PyReadonlyArray2<'_, f64>) -> PyResult<V
     Ok(flat.chunks_exact(K).map(|c| std::array::from_fn(|i| c[i])).collect())
 }
 
-/// Points from rows (x, y, z) or events (t, x, y, z).
-fn points(name: &str, a: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<[f64; 3]>> {
-    if a.shape()[1] == 4 {
-        return Ok(rows::<4>(name, a)?.into_iter().map(|r| [r[1], r[2], r[3]]).collect());
+/// The emission points of a kernel read in place: C-contiguous rows (x, y, z)
+/// or events (t, x, y, z) (no copy of the M * N rows).
+struct Points<'a> {
+    flat: &'a [f64],
+    width: usize,
+}
+
+impl Points<'_> {
+    fn len(&self) -> usize {
+        self.flat.len() / self.width
     }
-    rows(name, a)
+
+    /// Point k's (x, y, z).
+    fn get(&self, k: usize) -> [f64; 3] {
+        let r = &self.flat[(k + 1) * self.width - 3..(k + 1) * self.width];
+        [r[0], r[1], r[2]]
+    }
+}
+
+fn points<'a>(name: &str, a: &'a PyReadonlyArray2<'_, f64>) -> PyResult<Points<'a>> {
+    let width = a.shape()[1];
+    if width != 3 && width != 4 {
+        return Err(PyValueError::new_err(format!("{name}: expected 3 or 4 columns, got shape {:?}", a.shape())));
+    }
+    let flat = a.as_slice().map_err(|_| PyValueError::new_err(format!("{name}: must be C-contiguous")))?;
+    Ok(Points { flat, width })
 }
 
 fn rw<'py, T: numpy::Element>(name: &str, a: &Bound<'py, PyArray1<T>>) -> PyResult<PyReadwriteArray1<'py, T>> {
@@ -40,14 +60,14 @@ fn slice_mut<'a, T: numpy::Element>(name: &str, a: &'a mut PyReadwriteArray1<'_,
 
 /// Receivers from rows of 14 (ITRS position m, geodetic latitude and
 /// longitude rad, row-major C2T), the (M * N, 3) emission points and N.
-fn receiver_rows(
+fn receiver_rows<'a>(
     receivers: &PyReadonlyArray2<'_, f64>,
-    emission: &PyReadonlyArray2<'_, f64>,
-) -> PyResult<(Vec<Receiver>, Vec<[f64; 3]>, usize)> {
+    emission: &'a PyReadonlyArray2<'_, f64>,
+) -> PyResult<(Vec<Receiver>, Points<'a>, usize)> {
     let rows14: Vec<[f64; 14]> = rows("receivers", receivers)?;
     let em = points("emission", emission)?;
     let m = rows14.len();
-    if (m == 0 && !em.is_empty()) || (m > 0 && !em.len().is_multiple_of(m)) {
+    if (m == 0 && em.len() > 0) || (m > 0 && !em.len().is_multiple_of(m)) {
         return Err(PyValueError::new_err(format!("emission: {} rows, not a multiple of {m} receivers", em.len())));
     }
     let n = em.len().checked_div(m).unwrap_or(0);
@@ -82,24 +102,31 @@ fn elevation_screen_kernel(
     threads: Option<usize>,
 ) -> PyResult<()> {
     let sin_min = min_deg.to_radians().sin();
-    per_pair(py, (&receivers, &emission, &out), (chunk, threads), |rx, s| may_rise_above(rx, s, sin_min))
+    per_pair(py, (&receivers, &emission, &out), (chunk, threads), |rx| *rx, |rx, s| may_rise_above(rx, s, sin_min))
 }
 
 /// `out[k] = test(receiver, point)` for every (receiver, point) pair of
-/// `receiver_rows`, receiver-major.
-fn per_pair(
+/// `receiver_rows`, receiver-major; each task takes whole receivers, and
+/// `prepare` runs once per receiver (what its tests share).
+fn per_pair<P>(
     py: Python<'_>,
     (receivers, emission, out): (&PyReadonlyArray2<'_, f64>, &PyReadonlyArray2<'_, f64>, &Bound<'_, PyArray1<bool>>),
     (chunk, threads): (usize, Option<usize>),
-    test: impl Fn(&Receiver, [f64; 3]) -> bool + Sync + Send,
+    prepare: impl Fn(&Receiver) -> P + Sync + Send,
+    test: impl Fn(&P, [f64; 3]) -> bool + Sync + Send,
 ) -> PyResult<()> {
     let (rxs, em, n) = receiver_rows(receivers, emission)?;
     let m = rxs.len();
     let mut o = rw("out", out)?;
     let cols = Cols { bools: vec![slice_mut("out", &mut o)?], ..Default::default() };
     let widths = Widths { bools: vec![1], ..Default::default() };
-    let of_pair = |k: usize| test(&rxs[k / n], em[k]);
-    fill(py, threads, m * n, chunk.saturating_mul(n.max(1)), cols, &widths, of_pair, |v, r, j| r.bools(0, j, [*v]))
+    // batches of n pairs from multiples of n: one receiver each
+    let per_receiver = |r: std::ops::Range<usize>, out: &mut Vec<bool>| {
+        let p = prepare(&rxs[r.start / n]);
+        out.extend(r.map(|k| test(&p, em.get(k))));
+    };
+    let sizes = (m * n, chunk.saturating_mul(n.max(1)), n);
+    fill_batched(py, threads, sizes, (cols, &widths), per_receiver, |v, r, j| r.bools(0, j, [*v]))
 }
 
 /// `visible` (the `visible` of `visibility_kernel` alone) of every
@@ -116,7 +143,7 @@ fn visible_kernel(
     threads: Option<usize>,
 ) -> PyResult<()> {
     let mask = Mask::new(mask_deg);
-    per_pair(py, (&receivers, &emission, &out), (chunk, threads), |rx, s| visible(rx, s, &mask))
+    per_pair(py, (&receivers, &emission, &out), (chunk, threads), |rx| *rx, |rx, s| visible(rx, s, &mask))
 }
 
 /// Elevation (deg), azimuth (deg), clears, visible and status of every
