@@ -3,7 +3,8 @@
 Oracles: the true event (exact emission coordinates made by XT recover it to
 1e-15 m), TX's closed-form root (N = 4), the least-squares normal equations
 (noisy proper times: the residual vector is orthogonal to the Jacobian's
-columns), and a float64 numpy DOP computed from the emission events directly.
+columns), the mpmath fixed point for kilometre residuals, and a float64
+numpy DOP computed from the emission events directly.
 """
 
 from __future__ import annotations
@@ -84,6 +85,66 @@ def test_noisy_proper_times_give_a_least_squares_fit():
     assert (np.linalg.norm(jtr, axis=1) / np.linalg.norm(fix.residuals, axis=1)).max() <= 1e-9
     r_true = (ev[:, None, 0, 0] - g[..., 0]) - np.linalg.norm(ev[:, None, 1:, 0] - g[..., 1:], axis=-1)
     assert ((fix.residuals**2).sum(axis=1) <= (r_true**2).sum(axis=1) * (1 + 1e-9)).all()
+
+
+def _mp_fixed_point(x0, g, steps=3):
+    """The least-squares event of the emission events g (N, 4) by Gauss-Newton at 50 digits from x0 (4,)."""
+    mpmath = pytest.importorskip("mpmath")
+    with mpmath.workdps(50):
+        x = [mpmath.mpf(v) for v in x0]
+        for _ in range(steps):
+            rows, r = [], []
+            for ga in g:
+                d = [x[k] - ga[k] for k in range(4)]
+                rho = mpmath.sqrt(d[1] ** 2 + d[2] ** 2 + d[3] ** 2)
+                r.append(d[0] - rho)
+                rows.append([1, -d[1] / rho, -d[2] / rho, -d[3] / rho])
+            jac, res = mpmath.matrix(rows), mpmath.matrix(r)
+            dx = mpmath.lu_solve(jac.T * jac, -(jac.T * res))
+            x = [x[k] + dx[k] for k in range(4)]
+        return x
+
+
+def test_kilometre_residuals_converge_to_the_mpmath_fixed_point():
+    # the paper direction on the rotating Earth: XT on the nominal galileo-fs + gps-sps lines,
+    # the visible satellites (10 degree mask, at least 10 per receiver) located on the perturbed ones,
+    # whose inconsistency leaves kilometre residuals. The float64 gradient J^T r then rounds by
+    # ~kappa(J) eps |r|_2 (~1e-11 m), and the fit must be within 2 kappa eps |r|_2 of the exact
+    # minimum (oracle: mpmath Gauss-Newton at 50 digits on the same double-double emission events)
+    mpmath = pytest.importorskip("mpmath")
+    import healpy as hp
+
+    from rps_rs import receiver_events, satellite_worldlines
+    from rps_rs.receivers.timescales import utc_after
+    from rps_rs.receivers.visibility import visible
+
+    epoch = "2018-12-13T17:00:00"
+    theta, phi = hp.pix2ang(4, np.arange(192))
+    rx = receiver_events(90 - np.degrees(theta), np.degrees(phi), 0.0, utc=utc_after(epoch, 19 * 3600.0), epoch=epoch)
+    lines = satellite_worldlines("galileo-fs,gps-sps", epoch, "all", (19 * 3600.0 + 1.0) * 299_792_458.0)
+    ev = rx.events_dd
+    xt = emission_coordinates(ev, lines.nominal, points=True)
+    use = visible(rx, xt.points, mask_deg=10.0) & (xt.status == Status.OK)
+    assert (use.sum(axis=1) >= 10).all()
+    fix = locate_all_in_view(xt.tau, lines.perturbed, choose="nearest", reference=ev, mask=use)
+    assert (fix.status == Status.OK).all()
+    worst = 0.0
+    for i in range(len(ev)):
+        sats = np.nonzero(use[i])[0]
+        g = np.stack([lines.perturbed.evaluate(int(a), np.ascontiguousarray(xt.tau[i : i + 1, a]))[0][0] for a in sats])
+        r = fix.residuals[i][sats]
+        with mpmath.workdps(50):  # hi + lo exactly (at 15 digits the sum would round to float64)
+            gi = [[mpmath.mpf(float(c[0])) + mpmath.mpf(float(c[1])) for c in ga] for ga in g]
+            xi = [mpmath.mpf(float(c[0])) + mpmath.mpf(float(c[1])) for c in fix.event[i]]
+            exact = _mp_fixed_point(xi, gi)
+            err = max(abs(float(exact[k] - xi[k])) for k in range(4))
+        d = fix.event_m[i, None, 1:] - g[:, 1:, 0]
+        jac = np.concatenate([np.ones((len(d), 1)), -d / np.linalg.norm(d, axis=1, keepdims=True)], axis=1)
+        floor = np.linalg.cond(jac) * np.finfo(float).eps * np.linalg.norm(r)
+        assert np.linalg.norm(r) > 100.0  # the kilometre-level inconsistency is there
+        assert err <= 2 * floor, f"user {i}: {err:.3e} m from the fixed point, floor {floor:.3e} m"
+        worst = max(worst, err / floor)
+    print(f"worst distance to the mpmath fixed point: {worst:.2f} kappa eps |r|")
 
 
 def test_dops_match_a_numpy_computation_from_the_emission_events():

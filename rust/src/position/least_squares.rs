@@ -52,20 +52,34 @@
 //!   contract to half the previous step (Gauss–Newton steps contract
 //!   linearly with rate ~ |r| x curvature ~ 1e-10 for |r| ~ 1 m; steps made
 //!   of the float64 solve's rounding, ~kappa(J) 1e-16 |r|, do not);
+//! - a semi-normal step whose successor, predicted from the rate of the
+//!   last two steps, is below kappa(J) eps |r|_2 (the bound of
+//!   `normal_factor`) ends the solve (`below_noise`): the steps beyond it
+//!   would be the gradient's rounding (with kilometre residuals this saves
+//!   the two or three rounding steps the contraction test needs to see);
+//!   both steps must come from double-double residuals;
 //! - a step that increases S is halved up to `HALVINGS` times; if no
 //!   halving lowers S the iterate is at the resolution of S: converged, x
 //!   kept;
 //! - at most `MAX_ITER` steps, then NoConvergence.
 //!
-//! Start. TX (`tx::locate`) on the first four emission events. With N > 4
-//! and both TX roots admissible, the root with the smaller S over all N
-//! satellites starts (the extra satellites decide; the rule only breaks an
-//! exact tie); with N = 4 both roots have S = 0 and `tx::choose` with the
-//! caller's `RootRule` decides, with TX's statuses (TwoAdmissible,
-//! Ambiguous). When TX gives no event (no real solution, none admissible,
-//! chi zero), a float64 Bancroft solution of all N equations starts (the
-//! candidate with the smaller S); its ~1e-8 m error is removed by the
-//! first steps.
+//! Start. With N > 4, Bancroft's closed form on all N equations in float64
+//! (`bancroft::bancroft_fast`, ~1e-8 m from its own solution, and already
+//! closer to the least-squares event than a 4-satellite root), the
+//! candidate with the smaller S when a float64 S tells them apart for
+//! sure, at a float64 centre (`Centre::coarse`: no double-double pass for
+//! the first, long steps; the double-double centre replaces it once a step
+//! is below `RECENTRE_STEP_M`, and no solve ends on float64 residuals).
+//! Otherwise (N = 4, or no such candidate) TX (`tx::locate`) on the first
+//! four emission events. With N > 4 and both TX roots admissible, the
+//! root with the smaller S over all N satellites starts (the extra
+//! satellites decide; the rule only breaks an exact tie); with N = 4 both
+//! roots have S = 0 and `tx::choose` with the caller's `RootRule` decides,
+//! with TX's statuses (TwoAdmissible, Ambiguous). When TX gives no event
+//! (no real solution, none admissible, chi zero), a float64 Bancroft
+//! solution of all N equations by faer's pivoted QR (`bancroft::bancroft`)
+//! starts (the candidate with the smaller S); its ~1e-8 m error is removed
+//! by the first steps.
 //!
 //! Statuses: Ok, TwoAdmissible (N = 4 and the rule chose between two exact
 //! roots), Ambiguous (N = 4, the rule could not), NotFinite, OutsideSpan
@@ -78,6 +92,7 @@
 //! step, hence the last bits of the event (~1e-19 m), may differ between
 //! CPUs.
 
+use super::bancroft::{bancroft, bancroft_fast, Rows};
 use super::batch::Lines;
 use super::status::Status;
 use super::tx::{choose, locate, Location, RootRule};
@@ -173,19 +188,41 @@ struct Centre {
     d: Vec<[f64; 3]>,
     rho: Vec<f64>,
     r: Vec<DD>,
+    /// r_A(c) in double-double (else float64, `coarse`).
+    exact: bool,
 }
 
 impl Centre {
     fn new(c: Vec4, g: &[Vec4]) -> Centre {
         let k = g.len();
-        let mut cen = Centre { c, d: Vec::with_capacity(k), rho: Vec::with_capacity(k), r: Vec::with_capacity(k) };
+        let mut cen =
+            Centre { c, d: Vec::with_capacity(k), rho: Vec::with_capacity(k), r: Vec::with_capacity(k), exact: true };
         cen.move_to(c, g);
         cen
+    }
+
+    /// A float64 centre at c = o + y from the rows h_A = E_A - o, no
+    /// double-double pass: d_A = y_vec - h_A_vec, rho_A = |d_A| and r_A(c) =
+    /// (y - h_A)^0 - rho_A in float64 (error a few eps |h_A|, ~1e-8 m for
+    /// GNSS). It steers the first steps from Bancroft's start;
+    /// `Iterate::take` replaces it by a double-double centre once a step is
+    /// below `RECENTRE_STEP_M`.
+    fn coarse(rows: &Rows, y: &[f64; 4]) -> Centre {
+        let d: Vec<[f64; 4]> = rows.h.iter().map(|h| std::array::from_fn(|k| y[k] - h[k])).collect();
+        let rho: Vec<f64> = d.iter().map(|v| (v[1] * v[1] + v[2] * v[2] + v[3] * v[3]).sqrt()).collect();
+        Centre {
+            c: rows.event(y),
+            r: d.iter().zip(&rho).map(|(v, p)| DD::from_f64(v[0] - p)).collect(),
+            d: d.iter().map(|v| [v[1], v[2], v[3]]).collect(),
+            rho,
+            exact: false,
+        }
     }
 
     /// The same centre at c (its storage kept).
     fn move_to(&mut self, c: Vec4, g: &[Vec4]) {
         self.c = c;
+        self.exact = true;
         self.d.clear();
         self.rho.clear();
         self.r.clear();
@@ -216,9 +253,9 @@ impl Centre {
 
 /// J with rows (1, -n_A), factored.
 pub(crate) enum Factored {
-    /// L of G = J^T J = L L^T (lower: `l[i][j]`, j <= i), kappa(J) <= 1e6:
-    /// semi-normal steps.
-    Normal([[f64; 4]; 4]),
+    /// L of G = J^T J = L L^T (lower: `l[i][j]`, j <= i) and the bound
+    /// kappa(J) <= 1e6 of `normal_factor`: semi-normal steps.
+    Normal([[f64; 4]; 4], f64),
     /// faer's column-pivoted QR of J: steps by its least-squares solve.
     Qr(ColPivQr<f64>),
 }
@@ -226,7 +263,7 @@ pub(crate) enum Factored {
 impl Factored {
     /// Steps by the semi-normal equations (see `REUSE_SEMI_REL`).
     pub(crate) fn semi_normal(&self) -> bool {
-        matches!(self, Factored::Normal(_))
+        matches!(self, Factored::Normal(..))
     }
 }
 
@@ -258,13 +295,13 @@ fn gram(n: &[[f64; 3]]) -> [f64; 16] {
     g
 }
 
-/// L of J^T J = L L^T by faer's Cholesky, or None when it fails or kappa(J)
-/// may exceed 1/SEMI_NORMAL_TOL. The bound: kappa_2(J)^2 = kappa_2(G) <=
+/// L of J^T J = L L^T by faer's Cholesky and the bound on kappa(J), or None
+/// when it fails or kappa(J) may exceed 1/SEMI_NORMAL_TOL. The bound: kappa_2(J)^2 = kappa_2(G) <=
 /// trace(G) ||L^-1||_F^2 (||G||_2 <= trace G for G >= 0, and ||G^-1||_2 =
 /// ||L^-1||_2^2 <= ||L^-1||_F^2), with L^-1 by forward substitution; rounding
 /// moves it by ~kappa^2 eps relative, far inside the factor-2 margin the cut
 /// leaves to the QR path (which decides ranks exactly as before).
-fn normal_factor(n: &[[f64; 3]]) -> Option<[[f64; 4]; 4]> {
+fn normal_factor(n: &[[f64; 3]]) -> Option<([[f64; 4]; 4], f64)> {
     use faer::linalg::cholesky::llt::compute::{cholesky_in_place, LltRegularization};
     let mut g = gram(n);
     let trace = g[0] + g[5] + g[10] + g[15];
@@ -284,7 +321,7 @@ fn normal_factor(n: &[[f64; 3]]) -> Option<[[f64; 4]; 4]> {
     if !(kappa_sq <= 0.5 / (SEMI_NORMAL_TOL * SEMI_NORMAL_TOL)) {
         return None;
     }
-    Some(l)
+    Some((l, kappa_sq.sqrt()))
 }
 
 /// w with L w = b, L lower triangular (`l[i][j]`, j <= i), by forward substitution.
@@ -308,8 +345,8 @@ fn solve_lower_transposed(l: &[[f64; 4]; 4], w: [f64; 4]) -> [f64; 4] {
 /// Factors J with rows (1, -n_A) (see `Factored`), or Err(RankDeficient)
 /// when it has rank < 4 (to `RANK_TOL`, by the column-pivoted QR).
 pub(crate) fn factor(n: &[[f64; 3]]) -> Result<Factored, Status> {
-    if let Some(l) = normal_factor(n) {
-        return Ok(Factored::Normal(l));
+    if let Some((l, kappa)) = normal_factor(n) {
+        return Ok(Factored::Normal(l, kappa));
     }
     let qr = jacobian(n).col_piv_qr();
     let r = qr.compute_thin_r();
@@ -325,7 +362,7 @@ pub(crate) fn factor(n: &[[f64; 3]]) -> Result<Factored, Status> {
 /// iterate: min |J dx + r| for the factored J (see `SEMI_NORMAL_TOL`).
 pub(crate) fn gn_step(f: &Factored, r: &[f64], n: &[[f64; 3]]) -> Result<[f64; 4], Status> {
     let dx = match f {
-        Factored::Normal(l) => {
+        Factored::Normal(l, _) => {
             // b = -J^T r; L w = b; L^T dx = w
             let mut b = [0.0; 4];
             for (na, ra) in n.iter().zip(r) {
@@ -363,66 +400,13 @@ fn add_f64(x: &Vec4, dx: &[f64; 4], s: f64) -> Vec4 {
     std::array::from_fn(|k| x[k] + dx[k] * s)
 }
 
-/// Minkowski product in float64.
-fn eta64(a: &[f64; 4], b: &[f64; 4]) -> f64 {
-    -a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]
-}
-
-/// Bancroft's closed form in float64 relative to an origin o near the E_A:
-/// with y = x - o and
-/// h_A = E_A - o the equations eta(y - h_A, y - h_A) = 0 read
-/// eta(h_A, y) = alpha_A + L, alpha_A = eta(h_A, h_A) / 2, L = eta(y, y) / 2.
-/// Least squares y = p + L q (p = M^+ alpha, q = M^+ 1, rows of M the
-/// lowered h_A), then eta(q, q) L^2 + 2 (eta(p, q) - 1) L + eta(p, p) = 0
-/// (its real part -b/a when the discriminant is negative, the least-squares
-/// sense of noisy data). Returns the finite candidates.
-pub fn bancroft(g: &[Vec4]) -> Vec<Vec4> {
-    let n = g.len();
-    // o off the affine hull of the E_A (with o = E_1 a row of M vanishes,
-    // with o at the centroid the rows sum to zero): the centroid moved back
-    // in time by the configuration's size
-    let c: Vec4 = std::array::from_fn(|k| g.iter().fold(DD::ZERO, |acc, ga| acc + ga[k]) / n as f64);
-    let size = g.iter().fold(0.0f64, |m, ga| sub(ga, &c).iter().fold(m, |m, v| m.max(v.hi.abs())));
-    let o: Vec4 = [c[0] - (size + 1.0), c[1], c[2], c[3]];
-    let mut m = Mat::<f64>::zeros(n, 4);
-    let mut rhs = Mat::<f64>::zeros(n, 2);
-    for (a, ga) in g.iter().enumerate() {
-        let h = sub(ga, &o).map(|c| c.hi);
-        m.write(a, 0, -h[0]);
-        for (k, &hk) in h.iter().enumerate().skip(1) {
-            m.write(a, k, hk);
-        }
-        rhs.write(a, 0, eta64(&h, &h) / 2.0);
-        rhs.write(a, 1, 1.0);
-    }
-    let qr = m.col_piv_qr();
-    let r = qr.compute_thin_r();
-    #[allow(clippy::neg_cmp_op_on_partial_ord)] // a NaN diagonal counts as rank-deficient
-    if !(r.read(3, 3).abs() > RANK_TOL * r.read(0, 0).abs()) {
-        return vec![];
-    }
-    qr.solve_lstsq_in_place(rhs.as_mut());
-    let p = [0, 1, 2, 3].map(|k| rhs.read(k, 0));
-    let q = [0, 1, 2, 3].map(|k| rhs.read(k, 1));
-    let (a, b, c) = (eta64(&q, &q), eta64(&p, &q) - 1.0, eta64(&p, &p));
-    let disc = b * b - a * c;
-    let lams: Vec<f64> = if a == 0.0 {
-        vec![-c / (2.0 * b)]
-    } else if disc < 0.0 {
-        vec![-b / a]
-    } else {
-        // no cancellation: qq = -(b + sign(b) sqrt(disc)); roots qq / a and c / qq
-        let qq = -(b + b.signum() * disc.sqrt());
-        vec![qq / a, c / qq]
-    };
-    lams.into_iter()
-        .map(|l| std::array::from_fn(|k| o[k] + (p[k] + l * q[k])))
-        .filter(|x: &Vec4| is_finite(x))
-        .collect()
-}
-
 /// The starting centre and the status it carries (see the module docs).
 fn start(g: &[Vec4], rule: &RootRule) -> Result<(Centre, Status), Status> {
+    if g.len() > 4 {
+        if let Some(cen) = fast_start(g) {
+            return Ok((cen, Status::Ok));
+        }
+    }
     let loc = locate(&[g[0], g[1], g[2], g[3]]);
     if loc.base == Status::Ok && loc.admissible == [true, true] && !loc.double_root && g.len() > 4 {
         // the root a float64 S tells apart for sure needs no double-double pass
@@ -445,6 +429,47 @@ fn start(g: &[Vec4], rule: &RootRule) -> Result<(Centre, Status), Status> {
     }
     let (x, st) = start_event(g, &loc, rule)?;
     Ok((Centre::new(x, g), st))
+}
+
+/// With N > 4: the coarse centre at the candidate of `bancroft_fast` with
+/// the smaller S, when a float64 S tells the two apart for sure (None: the
+/// TX start decides).
+fn fast_start(g: &[Vec4]) -> Option<Centre> {
+    let rows = Rows::new(g);
+    let y = match bancroft_fast(&rows).as_slice() {
+        [y] => *y,
+        [y0, y1] => {
+            let ([s0, b0], [s1, b1]) = (sum_sq_rows(y0, &rows.h), sum_sq_rows(y1, &rows.h));
+            if s0 + b0 < s1 - b1 {
+                *y0
+            } else if s1 + b1 < s0 - b0 {
+                *y1
+            } else {
+                return None;
+            }
+        }
+        _ => return None,
+    };
+    Some(Centre::coarse(&rows, &y))
+}
+
+/// S at o + y from the rows h_A = E_A - o, in float64, and a bound on its
+/// error: with d = y - h_A, each r_A = d^0 - |d_vec| is within e_A = 8 eps
+/// (|h_A| + |y|) (the rows' rounding, then the float64 work), so each
+/// square is within 2 |r_A| e_A + e_A^2, plus N eps S for the sum; the
+/// bound doubles all of that.
+fn sum_sq_rows(y: &[f64; 4], h: &[[f64; 4]]) -> [f64; 2] {
+    const EPS: f64 = f64::EPSILON;
+    let size = |v: &[f64; 4]| v.iter().fold(0.0f64, |m, c| m + c.abs());
+    let (mut s, mut b) = (0.0, 0.0);
+    for ha in h {
+        let d: [f64; 4] = std::array::from_fn(|k| y[k] - ha[k]);
+        let r = d[0] - (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
+        let e = 8.0 * EPS * (size(ha) + size(y));
+        s += r * r;
+        b += 2.0 * r.abs() * e + e * e;
+    }
+    [s, 2.0 * (b + h.len() as f64 * EPS * s)]
 }
 
 /// S of the event x in float64 and a bound on its difference from
@@ -482,6 +507,20 @@ fn start_event(g: &[Vec4], loc: &Location, rule: &RootRule) -> Result<(Vec4, Sta
     match best {
         Some((s, x)) if s.is_finite() => Ok((x, Status::Ok)),
         _ => Err(if st == Status::Degenerate { Status::RankDeficient } else { st }),
+    }
+}
+
+/// The step just taken (double-double residuals) leaves the iterate at the
+/// noise floor of the float64 step: the next step, predicted from the
+/// linear rate step / prev_step, is below kappa(J) eps |r|_2 (the rounding
+/// of the gradient J^T r, which the steps beyond it are made of). Only for
+/// the semi-normal steps, whose kappa bound is known.
+fn below_noise(f: &Factored, step: f64, prev_step: f64, s: f64) -> bool {
+    match f {
+        Factored::Normal(_, kappa) => {
+            prev_step.is_finite() && step * step <= prev_step * kappa * f64::EPSILON * s.sqrt()
+        }
+        Factored::Qr(_) => false,
     }
 }
 
@@ -534,11 +573,18 @@ impl Iterate {
         std::mem::swap(&mut self.r, r);
         std::mem::swap(&mut self.n, n);
         self.s = s;
-        if self.offset_past(RECENTRE_FAR_M) || (step <= RECENTRE_STEP_M && self.offset_past(RECENTRE_M)) {
-            let c = self.event();
-            self.cen.move_to(c, g);
-            self.at_offset_zero();
+        if self.offset_past(RECENTRE_FAR_M)
+            || (step <= RECENTRE_STEP_M && (!self.cen.exact || self.offset_past(RECENTRE_M)))
+        {
+            self.recentre(g);
         }
+    }
+
+    /// The centre moved to the iterate (one double-double pass).
+    fn recentre(&mut self, g: &[Vec4]) {
+        let c = self.event();
+        self.cen.move_to(c, g);
+        self.at_offset_zero();
     }
 
     /// The result at this iterate; its residuals in double-double when the offset is still past
@@ -573,7 +619,12 @@ pub fn locate_lsq(g: &[Vec4], rule: &RootRule) -> LsqFix {
     // distance moved since J was factored (infinite: factor now)
     let mut moved = f64::INFINITY;
     let mut prev_step = f64::INFINITY;
+    // the previous step was from double-double residuals too (the rate step /
+    // prev_step of `below_noise` is measured on two such steps only)
+    let mut prev_exact = false;
     for it in 1..=MAX_ITER {
+        // a step from float64 residuals (a coarse centre) never ends the solve
+        let exact = x.cen.exact;
         let rho_min = x.cen.rho.iter().fold(f64::INFINITY, |m, &v| m.min(v));
         let fresh = |qr: &mut Option<Factored>, moved: &mut f64| -> Result<(), Status> {
             *qr = Some(factor(&x.n)?);
@@ -618,21 +669,29 @@ pub fn locate_lsq(g: &[Vec4], rule: &RootRule) -> LsqFix {
         let sn = sum_sq64(&rn);
         if step <= STEP_TOL * size {
             x.take(yn, step, &mut rn, &mut nn, sn, g);
-            return x.fix(it, st, g);
+            if exact {
+                return x.fix(it, st, g);
+            }
+            (prev_step, moved, prev_exact) = (step, moved + step, exact);
+            continue;
         }
         if sn < x.s * (1.0 - S_REL) {
             x.take(yn, step, &mut rn, &mut nn, sn, g);
-            (prev_step, moved) = (step, moved + step);
+            if exact && prev_exact && qr.as_ref().is_some_and(|f| below_noise(f, step, prev_step, sn)) {
+                return x.fix(it, st, g);
+            }
+            (prev_step, moved, prev_exact) = (step, moved + step, exact);
             continue;
         }
         if sn <= x.s * (1.0 + S_FLAT) {
             // S cannot judge a step this small: take it; real steps contract
             // (linearly, rate ~ |r| curvature), float64 rounding steps do not
             x.take(yn, step, &mut rn, &mut nn, sn, g);
-            if step > 0.5 * prev_step {
+            let noise = prev_exact && qr.as_ref().is_some_and(|f| below_noise(f, step, prev_step, sn));
+            if exact && (step > 0.5 * prev_step || noise) {
                 return x.fix(it, st, g);
             }
-            (prev_step, moved) = (step, moved + step);
+            (prev_step, moved, prev_exact) = (step, moved + step, exact);
             continue;
         }
         let mut h = 0.5;
@@ -643,7 +702,7 @@ pub fn locate_lsq(g: &[Vec4], rule: &RootRule) -> LsqFix {
             let sn = sum_sq64(&rn);
             if sn < x.s * (1.0 - S_REL) {
                 x.take(yh, step * h, &mut rn, &mut nn, sn, g);
-                (prev_step, moved) = (step * h, moved + step * h);
+                (prev_step, moved, prev_exact) = (step * h, moved + step * h, exact);
                 accepted = true;
                 break;
             }
@@ -651,7 +710,10 @@ pub fn locate_lsq(g: &[Vec4], rule: &RootRule) -> LsqFix {
         }
         if !accepted {
             // S is at its resolution: the residuals are rounding noise
-            return x.fix(it, st, g);
+            if exact {
+                return x.fix(it, st, g);
+            }
+            x.recentre(g);
         }
     }
     LsqFix::failed(n, MAX_ITER, Status::NoConvergence)

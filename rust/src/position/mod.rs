@@ -6,6 +6,7 @@
 //! and TX of several users at once in SIMD lanes (`lanes`, `xt_lanes`,
 //! `tx_lanes`), bit for bit the scalar solves.
 
+pub mod bancroft;
 pub mod batch;
 pub mod dop;
 pub mod fill;

@@ -623,7 +623,7 @@ fn bancroft_start_solves_exact_configurations() {
     // float64 closed form must have a candidate within 1 m of it (a start:
     // kappa(M) ~ 1e6..1e8 times 1e-16 of |h| ~ 1e7..1e8 m leaves ~1e-2 m at worst)
     let mut rng = Rng(26);
-    let mut worst = 0.0f64;
+    let (mut worst, mut worst_fast, mut given_up) = (0.0f64, 0.0f64, 0usize);
     for i in 0..2000 {
         let x: Vec4 = [rng.uniform(1e12, 1e13), rng.uniform(-3e7, 3e7), rng.uniform(-3e7, 3e7), rng.uniform(-3e7, 3e7)]
             .map(DD::from_f64);
@@ -638,12 +638,20 @@ fn bancroft_start_solves_exact_configurations() {
             g.extend(c);
         }
         g.truncate(n);
-        let cands = super::least_squares::bancroft(&g);
+        let cands = super::bancroft::bancroft(&g);
         let best = cands.iter().map(|c| max_component_err(c, &x)).fold(f64::INFINITY, f64::min);
         assert!(best <= 1.0, "config {i}: best candidate {best} m away ({} candidates)", cands.len());
         worst = worst.max(best);
+        // the unpivoted QR: the same bound, or no candidate (the caller then starts from TX)
+        let rows = super::bancroft::Rows::new(&g);
+        let fast: Vec<Vec4> = super::bancroft::bancroft_fast(&rows).iter().map(|y| rows.event(y)).collect();
+        let best_fast = fast.iter().map(|c| max_component_err(c, &x)).fold(f64::INFINITY, f64::min);
+        assert!(fast.is_empty() || best_fast <= 1.0, "config {i}: fast candidate {best_fast} m away");
+        given_up += fast.is_empty() as usize;
+        worst_fast = worst_fast.max(if fast.is_empty() { 0.0 } else { best_fast });
     }
-    eprintln!("bancroft: worst start error {worst:e} m");
+    assert!(given_up < 20, "bancroft_fast gave no candidate for {given_up} of 2000 configurations");
+    eprintln!("bancroft: worst start error {worst:e} m (fast: {worst_fast:e} m, none for {given_up})");
 }
 
 #[test]
