@@ -17,7 +17,7 @@ use super::batch::Lines;
 use super::status::Status;
 use crate::dd::DD;
 use crate::spacetime::{is_finite, sub, Vec4};
-use nalgebra::{Dyn, OMatrix, U4};
+use nalgebra::{Matrix4, Vector4};
 
 /// trace Q above this (GDOP > 1e6) is RankDeficient: G^T G is formed in
 /// float64, so its condition (kappa(G)^2) is resolved only below ~1e16, and
@@ -38,14 +38,25 @@ impl Dop {
 /// DOPs from unit lines of sight e_A (receiver -> satellite). Err when N < 4,
 /// a direction is not finite, or G^T G is singular (RankDeficient).
 pub fn dop_from_directions(e: &[[f64; 3]]) -> Result<Dop, Status> {
-    if e.iter().any(|v| !v.iter().all(|c| c.is_finite())) {
+    dop_of(e.iter().copied())
+}
+
+/// `dop_from_directions` of the directions as they come: G^T G (4 x 4) is
+/// summed row by row, G itself never formed (no allocation per receiver).
+fn dop_of(e: impl Iterator<Item = [f64; 3]>) -> Result<Dop, Status> {
+    let (mut gtg, mut n, mut finite) = (Matrix4::<f64>::zeros(), 0usize, true);
+    for v in e {
+        finite &= v.iter().all(|c| c.is_finite());
+        let row = Vector4::new(-v[0], -v[1], -v[2], 1.0);
+        gtg += row * row.transpose();
+        n += 1;
+    }
+    if !finite {
         return Err(Status::NotFinite);
     }
-    if e.len() < 4 {
+    if n < 4 {
         return Err(Status::RankDeficient);
     }
-    let g = OMatrix::<f64, Dyn, U4>::from_fn(e.len(), |a, k| if k < 3 { -e[a][k] } else { 1.0 });
-    let gtg = g.tr_mul(&g);
     let q = gtg.cholesky().ok_or(Status::RankDeficient)?.inverse();
     let (pos, tt) = (q[(0, 0)] + q[(1, 1)] + q[(2, 2)], q[(3, 3)]);
     #[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN counts as singular
@@ -58,18 +69,20 @@ pub fn dop_from_directions(e: &[[f64; 3]]) -> Result<Dop, Status> {
 /// DOPs at `event` from the emission events E_A (lines of sight to the
 /// emission points).
 pub fn dop(event: &Vec4, emissions: &[Vec4]) -> Result<Dop, Status> {
-    if !is_finite(event) || !emissions.iter().all(is_finite) {
+    dop_from_events(event, emissions.iter().copied())
+}
+
+/// `dop` of the emission events as they come (e.g. float64 points read in
+/// place, each as a double-double event).
+pub fn dop_from_events(event: &Vec4, emissions: impl Iterator<Item = Vec4> + Clone) -> Result<Dop, Status> {
+    if !is_finite(event) || !emissions.clone().all(|ga| is_finite(&ga)) {
         return Err(Status::NotFinite);
     }
-    let e: Vec<[f64; 3]> = emissions
-        .iter()
-        .map(|ga| {
-            let d = sub(ga, event).map(|c| c.hi);
-            let r = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
-            [d[1] / r, d[2] / r, d[3] / r]
-        })
-        .collect();
-    dop_from_directions(&e)
+    dop_of(emissions.map(|ga| {
+        let d = sub(&ga, event).map(|c| c.hi);
+        let r = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
+        [d[1] / r, d[2] / r, d[3] / r]
+    }))
 }
 
 /// Emission events of `lines` at proper times `tau`, then `dop`.

@@ -10,7 +10,7 @@ use crate::dd::DD;
 use crate::position::batch::{
     emission_events, emission_positions, fix_from, fix_on, u_error_on, with_threads, Fix, Lights, UError,
 };
-use crate::position::dop::{dop, dop_from, Dop};
+use crate::position::dop::{dop_from, dop_from_events, Dop};
 use crate::position::fill::{par_fill, par_fill_batched, Cols, Rows, Widths};
 use crate::position::jacobian::geometry;
 use crate::position::lanes::{emission_times, fixes, u_errors as lanes_u_errors, GROUP};
@@ -250,14 +250,14 @@ fn xt_emission(
         (cols, &widths),
         // a batch is GROUP users x k lines (event-major): each line's
         // events go through XT together, in SIMD lanes where they can
-        |range, out: &mut Vec<Emission>| {
+        |range, out: &mut Vec<XtRow>| {
             let users = range.start / k..range.end / k;
-            out.resize(range.len(), Emission::skipped(Status::TooFewInView));
+            out.resize(range.len(), XtRow::SKIPPED);
             if let Some(l) = &light {
                 // Shapiro light: one scalar solve per (event, line) pair
                 for (j, i) in range.clone().enumerate() {
                     if only.is_none_or(|o| o[i]) {
-                        out[j] = emission_time_on(lr[i % k], &ev[i / k], l);
+                        out[j] = XtRow::of(&emission_time_on(lr[i % k], &ev[i / k], l), with_points);
                     }
                 }
                 return;
@@ -271,9 +271,12 @@ fn xt_emission(
                     (solve[m], events[m]) = (u, ev[u]);
                     m += 1;
                 }
+                if m == 0 {
+                    continue;
+                }
                 emission_times(*line, &events[..m], &mut ems[..m]);
                 for (&u, e) in solve[..m].iter().zip(&ems[..m]) {
-                    out[(u - users.start) * k + a] = *e;
+                    out[(u - users.start) * k + a] = XtRow::of(e, with_points);
                 }
             }
         },
@@ -282,11 +285,32 @@ fn xt_emission(
             r.i8(0, j, [e.status.code()]);
             r.u8(0, j, [e.evals]);
             if with_points {
-                let x = if e.status == Status::Ok { e.last().0.map(|c| c.hi + c.lo) } else { [f64::NAN; 4] };
-                r.f64s(1, j, x);
+                r.f64s(1, j, e.point);
             }
         },
     )
+}
+
+/// One (event, line) element of `xt_emission` as it is written: a third
+/// of an `Emission`'s size, so that the skipped pairs (satellites below
+/// the pre-screen, most of them with 48 candidates) cost little.
+#[derive(Clone, Copy)]
+struct XtRow {
+    tau: DD,
+    status: Status,
+    evals: u8,
+    /// The emission point (float64; NaN unless solved, or not asked for).
+    point: [f64; 4],
+}
+
+impl XtRow {
+    const SKIPPED: XtRow = XtRow { tau: DD::NAN, status: Status::TooFewInView, evals: 0, point: [f64::NAN; 4] };
+
+    fn of(e: &Emission, with_point: bool) -> XtRow {
+        let ok = with_point && e.status == Status::Ok;
+        let point = if ok { e.last().0.map(|c| c.hi + c.lo) } else { [f64::NAN; 4] };
+        XtRow { tau: e.tau, status: e.status, evals: e.evals, point }
+    }
 }
 
 /// Output arrays of TX: chosen (N*4, 2), roots (N*8, 2), admissible (N*2,),
@@ -699,12 +723,11 @@ fn emission_dop(
         &widths,
         |i| match (pts, mask) {
             (Some(p), _) => {
-                // the given emission events of the user's satellites
-                let g: Vec<Vec4> = (0..k)
-                    .filter(|&a| mask.is_none_or(|u| u[i * k + a]))
-                    .map(|a| std::array::from_fn(|c| DD::from_f64(p[(i * k + a) * 4 + c])))
-                    .collect();
-                dop(&ev[i], &g)
+                // the given emission events of the user's satellites, read in place
+                let g = (0..k)
+                    .filter(move |&a| mask.is_none_or(|u| u[i * k + a]))
+                    .map(move |a| std::array::from_fn(|c| DD::from_f64(p[(i * k + a) * 4 + c])));
+                dop_from_events(&ev[i], g)
             }
             (None, None) => dop_from(&ev[i], &lr, &taus[i]),
             (None, Some(m)) => {
