@@ -38,7 +38,7 @@ from rps_rs import receiver_events, satellite_worldlines, u_errors
 from rps_rs.maps.in_view import USERS_PER_CALL
 from rps_rs.positioning.in_view import position_in_view
 from rps_rs.receivers.timescales import utc_after
-from rps_rs.receivers.visibility import elevation_screen, visible
+from rps_rs.receivers.visibility import VisibleFrom, elevation_screen
 
 try:  # as part of the package (python -m benchmarks) or as a script
     from .timing import cpu_model
@@ -77,7 +77,7 @@ def measure(
                     b.events_dd,
                     lines,
                     select=select,
-                    visible_of=lambda emission, b=b: visible(b, emission, mask_deg=10.0, threads=threads),
+                    visible_of=VisibleFrom(b, 10.0, threads),
                     candidates_of=elevation_screen(b, 10.0),  # float64 pre-screen: XT only above 9 degrees
                     threads=threads,
                 )

@@ -44,6 +44,7 @@ __all__ = [
     "emission_geometry",
     "u_errors",
     "lsq_locate",
+    "all_in_view_pass",
     "emission_dop",
     "select_tuples",
     "position_status_codes",
@@ -232,6 +233,21 @@ def lsq_locate(
     chunk: int = 64,
     threads: int | None = None,
     mask: NDArray[np.bool_] | None = None,
+) -> None: ...
+def all_in_view_pass(
+    events: _F64,
+    receivers: _F64,
+    mask_deg: float,
+    xt_lines: WorldLines,
+    tx_lines: WorldLines,
+    visible: NDArray[np.bool_],
+    n_visible: NDArray[np.int32],
+    event: _F64,
+    status: _I8,
+    gdop: _F64,
+    screen: tuple[_F64, NDArray[np.int64], float] | None = None,
+    chunk: int = 64,
+    threads: int | None = None,
 ) -> None: ...
 def emission_dop(
     events: _F64,

@@ -36,7 +36,7 @@ from ..positioning.in_view import RULES, InViewResult, position_in_view, validat
 from ..positioning.status import Status
 from ..receivers.events import receiver_events
 from ..receivers.timescales import utc_after
-from ..receivers.visibility import elevation_screen, occultation, visible
+from ..receivers.visibility import VisibleFrom, elevation_screen, occultation
 from ..worldlines.constellations import candidate_satellites, orbital_elements, satellite_worldlines
 from ..worldlines.ephemeris import PRESET_EPOCH_UTC
 from ..worldlines.metric import PAPER, MetricChoice, metric_choice
@@ -136,23 +136,23 @@ class InViewPlan:
         r_km = self.radius_km
         sphere = None if r_km is None else users.healpix_users(n_side, r_km * 1000.0, hours).events_dd
         parts = []
+        visible_of: Callable[[np.ndarray], np.ndarray]
         candidates_of: Optional[Callable[[np.ndarray], np.ndarray]]
         for lo in range(0, npix, USERS_PER_CALL):
             hi = min(npix, lo + USERS_PER_CALL)
             if sphere is None:
                 rx = receiver_events(lat[lo:hi], lon[lo:hi], self.height_m, utc=self.utc, epoch=self.epoch)
                 events = rx.events_dd
-
-                def visible_of(emission, rx=rx):
-                    return visible(rx, emission, mask_deg=mask)
-
+                visible_of = VisibleFrom(rx, mask)
                 # XT only for the satellites above the mask less a margin (results unchanged)
                 candidates_of = elevation_screen(rx, mask)
             else:
                 events = sphere[lo:hi]
 
-                def visible_of(emission, events=events):
+                def occulted(emission, events=events):
                     return occultation(events[:, :, 0] + events[:, :, 1], emission).visible
+
+                visible_of = occulted
 
                 candidates_of = None
 

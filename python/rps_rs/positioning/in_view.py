@@ -28,14 +28,14 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from .. import dd
+from .. import _core, dd
 from .all_in_view import dilution_of_precision, locate_all_in_view
 from .emission import emission_coordinates
 from .light import Light, as_light
 from .selection import select_best
 from .status import Status
 from .u_error import DIRECTIONS, u_errors
-from .validation import as_dd_rows
+from .validation import as_dd_rows, check_execution
 
 __all__ = ["RULES", "SHAPIRO_RULES", "InViewResult", "check_light_rule", "position_in_view", "validate_mask_deg"]
 
@@ -100,13 +100,10 @@ def validate_mask_deg(mask_deg) -> float:
     return m
 
 
-def _approximate_points(lines, t: np.ndarray) -> Optional[tuple[np.ndarray, np.ndarray]]:
-    """Satellite positions at proper time tau = t per user, (M, N, 4) float64, and where they
-    are not finite, (M, N) bool; or None.
-
-    Evaluated once per distinct instant; None when there are more than M/8 of them.
-    NaN where the evaluation failed (or t is not finite).
-    """
+def _instant_points(lines, t: np.ndarray) -> Optional[tuple[np.ndarray, np.ndarray]]:
+    """Satellite positions at proper time tau = t per distinct instant, (T, N, 4) float64 (NaN
+    where the evaluation failed or t is not finite), and each user's instant, (M,) int64; or
+    None when there are more than M/8 distinct instants."""
     m, n = t.shape[0], len(lines)
     times, inverse = np.unique(t, return_inverse=True)
     if len(times) > max(1, m // 8):
@@ -118,7 +115,16 @@ def _approximate_points(lines, t: np.ndarray) -> Optional[tuple[np.ndarray, np.n
             x, _, status = lines.evaluate(a, tau)
             ok = status == 0
             per_time[ok, a] = x[ok, :, 0] + x[ok, :, 1]
-    at = np.asarray(inverse).reshape(-1)
+    return per_time, np.asarray(inverse, dtype=np.int64).reshape(-1)
+
+
+def _approximate_points(lines, t: np.ndarray) -> Optional[tuple[np.ndarray, np.ndarray]]:
+    """Satellite positions at proper time tau = t per user, (M, N, 4) float64, and where they
+    are not finite, (M, N) bool; or None (see :func:`_instant_points`)."""
+    found = _instant_points(lines, t)
+    if found is None:
+        return None
+    per_time, at = found
     return per_time[at], ~np.isfinite(per_time).all(axis=2)[at]
 
 
@@ -226,6 +232,10 @@ def position_in_view(
     fixed_idx = _check_rule(select, fixed, n)
     ev = as_dd_rows("events", events, 4)
     m = ev.shape[0]
+    if select == "all-in-view" and lt.is_minkowski:
+        one_pass = _all_in_view_one_pass(ev, xt_lines, tx_lines, visible_of, candidates_of, chunk, threads)
+        if one_pass is not None:
+            return one_pass
     # the emission points for the visibility come from XT's own last evaluation
     only = None
     if visible_of is not None and candidates_of is not None:
@@ -285,6 +295,62 @@ def _fixed(ev, xt_lines, tx_lines, idx, visible, n_visible, direction, execution
     chosen = np.full((m, 4), -1, dtype=np.int32)
     chosen[~hidden] = sorted(four)
     return InViewResult(visible, n_visible, used, chosen, jac, vt, gdop, dd_m, dt_m, status)
+
+
+def _all_in_view_one_pass(ev, xt_lines, tx_lines, visible_of, candidates_of, chunk, threads) -> Optional[InViewResult]:
+    """``all-in-view`` by the one-pass Rust kernel (``rust/src/position/in_view.rs``: screen, XT, visibility,
+    least squares and DOPs per block of receivers, no (M, N) intermediate arrays; the bits of
+    :func:`_all_in_view`) when ``visible_of`` is a :class:`~rps_rs.receivers.visibility.VisibleFrom` of these
+    M receivers and ``candidates_of`` None or an :class:`~rps_rs.receivers.visibility.ElevationScreen` of the
+    same receivers; None otherwise (the step-by-step pipeline then runs)."""
+    from ..receivers.visibility import ElevationScreen, VisibleFrom
+
+    m, n = ev.shape[0], len(xt_lines)
+    if not isinstance(visible_of, VisibleFrom) or int(np.prod(visible_of.receivers.shape)) != m or n < 4:
+        return None
+    screen = None
+    if candidates_of is not None:
+        if not (isinstance(candidates_of, ElevationScreen) and candidates_of.receivers is visible_of.receivers):
+            return None
+        found = _instant_points(xt_lines, ev[:, 0, 0])
+        if found is not None:
+            screen = (np.ascontiguousarray(found[0].reshape(-1, 4)), found[1], candidates_of.min_deg)
+    check_execution(chunk, threads)
+    visible, n_visible = np.empty(m * n, dtype=bool), np.empty(m, dtype=np.int32)
+    event, status, gdop = np.empty((m * 4, 2)), np.empty(m, dtype=np.int8), np.empty(m)
+    _core.all_in_view_pass(
+        np.ascontiguousarray(ev.reshape(-1, 2)),
+        visible_of.kernel_rows(),
+        visible_of.mask_deg,
+        xt_lines,
+        tx_lines,
+        visible,
+        n_visible,
+        event,
+        status,
+        gdop,
+        screen=screen,
+        chunk=chunk,
+        threads=threads,
+    )
+    event = event.reshape(m, 4, 2)
+    visible = visible.reshape(m, n)
+    enough = n_visible >= 4
+    located = np.isfinite(event[:, 0, 0]) & enough
+    d, t = _dd_offsets(event, ev)
+    nan = np.full(m, np.nan)
+    return InViewResult(
+        visible,
+        n_visible.astype(np.int16),
+        visible & enough[:, None],
+        np.full((m, 4), -1, dtype=np.int32),
+        nan,
+        nan.copy(),
+        gdop,
+        np.where(located, d, np.nan),
+        np.where(located, t, np.nan),
+        status,
+    )
 
 
 def _all_in_view(ev, xt, xt_lines, tx_lines, visible, n_visible, nan, chunk, threads) -> InViewResult:

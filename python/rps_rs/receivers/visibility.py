@@ -30,6 +30,8 @@ __all__ = [
     "visible",
     "occultation",
     "elevation_screen",
+    "ElevationScreen",
+    "VisibleFrom",
     "WGS84_A_M",
     "WGS84_B_M",
     "RECEIVER_TOL_M",
@@ -214,7 +216,9 @@ def occultation(users, emission, *, c2t=None, chunk: int = 64, threads: int | No
 SCREEN_MARGIN_DEG = 1.0
 
 
-def elevation_screen(receivers: ReceiverEvents, mask_deg: float, margin_deg: float = SCREEN_MARGIN_DEG):
+def elevation_screen(
+    receivers: ReceiverEvents, mask_deg: float, margin_deg: float = SCREEN_MARGIN_DEG
+) -> ElevationScreen:
     """A ``candidates_of`` for :func:`~rps_rs.positioning.in_view.position_in_view`.
 
     Marks the satellites whose approximate position has elevation >= ``mask_deg -
@@ -224,18 +228,43 @@ def elevation_screen(receivers: ReceiverEvents, mask_deg: float, margin_deg: flo
     motion of the emission points, < 1 km at >= 19 000 km from a receiver on the Earth
     for GNSS, i.e. < 0.004 degrees of elevation, 250 times below the 1 degree margin.
     """
-    m = float(mask_deg) - float(margin_deg)
-    lead = receivers.shape
-    rows = _receiver_rows(receivers)
+    return ElevationScreen(receivers, float(mask_deg) - float(margin_deg))
 
-    def candidates_of(approx: np.ndarray) -> np.ndarray:
+
+@dataclass(frozen=True)
+class ElevationScreen:
+    """The pre-screen of :func:`elevation_screen`: ``screen(approx) -> (P, K) bool`` from (P, K, 4)
+    approximate points; the one-pass all-in-view kernel reads ``receivers`` and ``min_deg`` instead."""
+
+    receivers: ReceiverEvents
+    min_deg: float
+
+    def __call__(self, approx: np.ndarray) -> np.ndarray:
         a = np.asarray(approx)
+        lead = self.receivers.shape
         em = _kernel_points("approx", a.reshape(lead + a.shape[-2:]), lead)
         out = np.empty(em.shape[0], dtype=bool)
-        _core.elevation_screen_kernel(rows, em, out, m)
+        _core.elevation_screen_kernel(_receiver_rows(self.receivers), em, out, self.min_deg)
         return out.reshape(a.shape[:-1])
 
-    return candidates_of
+
+@dataclass(frozen=True)
+class VisibleFrom:
+    """A ``visible_of`` for :func:`~rps_rs.positioning.in_view.position_in_view`: ``visible(receivers,
+    emission, mask_deg=mask_deg)``. The rule ``all-in-view`` reads ``receivers`` and ``mask_deg`` and runs
+    its one-pass kernel (the same results as calling it)."""
+
+    receivers: ReceiverEvents
+    mask_deg: float
+    #: Thread-pool size of a call (None: the global pool); no result depends on it.
+    threads: int | None = None
+
+    def __call__(self, emission) -> np.ndarray:
+        return visible(self.receivers, emission, mask_deg=self.mask_deg, threads=self.threads)
+
+    def kernel_rows(self) -> np.ndarray:
+        """The receivers as the kernels read them: (P, 14) rows (ITRS position, latitude, longitude, C2T)."""
+        return _receiver_rows(self.receivers)
 
 
 def _receiver_rows(receivers: ReceiverEvents) -> np.ndarray:

@@ -30,6 +30,31 @@ pub fn emission_times(line: &dyn WorldLine, events: &[Vec4], out: &mut [Emission
     emission_times_with(width(), line, events, out)
 }
 
+/// XT on `line` of the users in `users` (at most `GROUP`) that `wanted`
+/// marks, together in lanes: `each(user, emission)` for every solve, in
+/// user order (none when no user is wanted).
+pub fn emission_times_of(
+    line: &dyn WorldLine,
+    users: std::ops::Range<usize>,
+    events: &[Vec4],
+    wanted: impl Fn(usize) -> bool,
+    mut each: impl FnMut(usize, &Emission),
+) {
+    assert!(users.len() <= GROUP, "at most {GROUP} users at once");
+    let (mut which, mut evs) = ([0usize; GROUP], [[DD::ZERO; 4]; GROUP]);
+    let mut m = 0;
+    for u in users.filter(|&u| wanted(u)) {
+        (which[m], evs[m]) = (u, events[u]);
+        m += 1;
+    }
+    if m == 0 {
+        return;
+    }
+    let mut ems = [Emission::skipped(super::status::Status::TooFewInView); GROUP];
+    emission_times(line, &evs[..m], &mut ems[..m]);
+    which[..m].iter().zip(&ems[..m]).for_each(|(&u, e)| each(u, e));
+}
+
 /// `emission_times` at a given width (at most the CPU's).
 fn emission_times_with(width: Width, line: &dyn WorldLine, events: &[Vec4], out: &mut [Emission]) {
     #[cfg(target_arch = "x86_64")]

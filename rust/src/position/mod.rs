@@ -10,6 +10,7 @@ pub mod bancroft;
 pub mod batch;
 pub mod dop;
 pub mod fill;
+pub mod in_view;
 pub mod jacobian;
 pub mod lanes;
 pub mod least_squares;

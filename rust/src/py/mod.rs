@@ -5,6 +5,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 mod dd;
+mod in_view;
 mod light;
 mod orbit;
 mod position;
@@ -35,6 +36,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     position::register(m)?;
     light::register(m)?;
     visibility::register(m)?;
+    in_view::register(m)?;
     Ok(())
 }
 

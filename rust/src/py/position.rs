@@ -13,7 +13,7 @@ use crate::position::batch::{
 use crate::position::dop::{dop_from, dop_from_events, Dop};
 use crate::position::fill::{par_fill, par_fill_batched, Cols, Rows, Widths};
 use crate::position::jacobian::geometry;
-use crate::position::lanes::{emission_times, fixes, u_errors as lanes_u_errors, GROUP};
+use crate::position::lanes::{emission_times_of, fixes, u_errors as lanes_u_errors, GROUP};
 use crate::position::least_squares::locate_lsq_from;
 use crate::position::select::{select_on, Rule, MAX_VISIBLE};
 use crate::position::status::Status;
@@ -29,7 +29,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use std::sync::Arc;
 
-fn quads<'a, T, const K: usize>(name: &str, flat: &'a [T]) -> PyResult<&'a [[T; K]]> {
+pub(super) fn quads<'a, T, const K: usize>(name: &str, flat: &'a [T]) -> PyResult<&'a [[T; K]]> {
     match flat.as_chunks::<K>() {
         (groups, []) => Ok(groups),
         _ => Err(PyValueError::new_err(format!("{name}: expected a multiple of {K} rows, got {}", flat.len()))),
@@ -98,7 +98,7 @@ fn u_error_placeholder() -> UError {
 }
 
 /// The world lines of an all-in-view kernel: at least 4.
-fn all_in_view_lines(name: &str, wl: &WorldLines) -> PyResult<Vec<Arc<dyn WorldLine>>> {
+pub(super) fn all_in_view_lines(name: &str, wl: &WorldLines) -> PyResult<Vec<Arc<dyn WorldLine>>> {
     if wl.lines.len() < 4 {
         return Err(PyValueError::new_err(format!(
             "{name}: all-in-view location needs at least 4 world lines, got {}",
@@ -163,17 +163,17 @@ fn masked<'l>(lines: &[&'l dyn WorldLine], tau: &[DD], use_: &[bool]) -> (Vec<&'
     lines.iter().zip(tau).zip(use_).filter(|(_, &u)| u).map(|((&l, &t), _)| (l, t)).unzip()
 }
 
-fn refs(lines: &[Arc<dyn WorldLine>]) -> Vec<&dyn WorldLine> {
+pub(super) fn refs(lines: &[Arc<dyn WorldLine>]) -> Vec<&dyn WorldLine> {
     lines.iter().map(|l| l.as_ref()).collect()
 }
 
-type Out1<'py, T> = Bound<'py, PyArray1<T>>;
-type Out2<'py> = Bound<'py, PyArray2<f64>>;
+pub(super) type Out1<'py, T> = Bound<'py, PyArray1<T>>;
+pub(super) type Out2<'py> = Bound<'py, PyArray2<f64>>;
 
 /// A writeable borrow of an output array; ValueError when the array is
 /// read-only or already borrowed (the same array given twice, or an output
 /// that is also an input).
-fn rw<'py, T: numpy::Element, D: numpy::ndarray::Dimension>(
+pub(super) fn rw<'py, T: numpy::Element, D: numpy::ndarray::Dimension>(
     name: &str,
     a: &Bound<'py, PyArray<T, D>>,
 ) -> PyResult<PyReadwriteArray<'py, T, D>> {
@@ -183,7 +183,7 @@ fn rw<'py, T: numpy::Element, D: numpy::ndarray::Dimension>(
 }
 
 /// The contiguous memory of an output array (a C-contiguous view).
-fn slice_mut<'a, T: numpy::Element, D: numpy::ndarray::Dimension>(
+pub(super) fn slice_mut<'a, T: numpy::Element, D: numpy::ndarray::Dimension>(
     name: &str,
     a: &'a mut PyReadwriteArray<'_, T, D>,
 ) -> PyResult<&'a mut [T]> {
@@ -262,22 +262,11 @@ fn xt_emission(
                 }
                 return;
             }
-            let mut solve = [0usize; GROUP];
-            let mut events = [[DD::ZERO; 4]; GROUP];
-            let mut ems = [Emission::skipped(Status::TooFewInView); GROUP];
             for (a, line) in lr.iter().enumerate() {
-                let mut m = 0;
-                for u in users.clone().filter(|&u| only.is_none_or(|o| o[u * k + a])) {
-                    (solve[m], events[m]) = (u, ev[u]);
-                    m += 1;
-                }
-                if m == 0 {
-                    continue;
-                }
-                emission_times(*line, &events[..m], &mut ems[..m]);
-                for (&u, e) in solve[..m].iter().zip(&ems[..m]) {
+                let wanted = |u: usize| only.is_none_or(|o| o[u * k + a]);
+                emission_times_of(*line, users.clone(), ev, wanted, |u, e| {
                     out[(u - users.start) * k + a] = XtRow::of(e, with_points);
-                }
+                });
             }
         },
         |e, r, j| {

@@ -11,7 +11,7 @@ use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2, PyReadwriteArray1, PyUnt
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-fn rows<const K: usize>(name: &str, a: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<[f64; K]>> {
+pub(super) fn rows<const K: usize>(name: &str, a: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<[f64; K]>> {
     let shape = a.shape();
     if shape[1] != K {
         return Err(PyValueError::new_err(format!("{name}: expected {K} columns, got shape {shape:?}")));
@@ -71,7 +71,13 @@ fn receiver_rows<'a>(
         return Err(PyValueError::new_err(format!("emission: {} rows, not a multiple of {m} receivers", em.len())));
     }
     let n = em.len().checked_div(m).unwrap_or(0);
-    let rxs = rows14
+    Ok((receivers_of(&rows14), em, n))
+}
+
+/// Receivers from rows of 14: ITRS position (m), geodetic latitude and
+/// longitude (rad), row-major C2T.
+pub(super) fn receivers_of(rows14: &[[f64; 14]]) -> Vec<Receiver> {
+    rows14
         .iter()
         .map(|r| {
             Receiver::new(
@@ -81,8 +87,7 @@ fn receiver_rows<'a>(
                 [[r[5], r[6], r[7]], [r[8], r[9], r[10]], [r[11], r[12], r[13]]],
             )
         })
-        .collect();
-    Ok((rxs, em, n))
+        .collect()
 }
 
 /// The elevation pre-screen (`may_rise_above`) of M receivers given as
