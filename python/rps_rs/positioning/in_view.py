@@ -100,14 +100,24 @@ def validate_mask_deg(mask_deg) -> float:
     return m
 
 
+def _instants(t: np.ndarray) -> Optional[tuple[np.ndarray, np.ndarray]]:
+    """The distinct instants of the users' times t, (T,), and each user's, (M,) int64; or None when
+    there are more than M/8 of them (the pre-screen then does not pay)."""
+    times, inverse = np.unique(t, return_inverse=True)
+    if len(times) > max(1, t.shape[0] // 8):
+        return None
+    return np.ascontiguousarray(times), np.asarray(inverse, dtype=np.int64).reshape(-1)
+
+
 def _instant_points(lines, t: np.ndarray) -> Optional[tuple[np.ndarray, np.ndarray]]:
     """Satellite positions at proper time tau = t per distinct instant, (T, N, 4) float64 (NaN
     where the evaluation failed or t is not finite), and each user's instant, (M,) int64; or
-    None when there are more than M/8 distinct instants."""
-    m, n = t.shape[0], len(lines)
-    times, inverse = np.unique(t, return_inverse=True)
-    if len(times) > max(1, m // 8):
+    None (see :func:`_instants`)."""
+    found = _instants(t)
+    if found is None:
         return None
+    times, inverse = found
+    n = len(lines)
     tau = np.ascontiguousarray(np.stack([times, np.zeros_like(times)], axis=-1))
     per_time = np.full((len(times), n, 4), np.nan)
     with np.errstate(invalid="ignore"):
@@ -115,7 +125,7 @@ def _instant_points(lines, t: np.ndarray) -> Optional[tuple[np.ndarray, np.ndarr
             x, _, status = lines.evaluate(a, tau)
             ok = status == 0
             per_time[ok, a] = x[ok, :, 0] + x[ok, :, 1]
-    return per_time, np.asarray(inverse, dtype=np.int64).reshape(-1)
+    return per_time, inverse
 
 
 def _approximate_points(lines, t: np.ndarray) -> Optional[tuple[np.ndarray, np.ndarray]]:
@@ -312,12 +322,12 @@ def _all_in_view_one_pass(ev, xt_lines, tx_lines, visible_of, candidates_of, chu
     if candidates_of is not None:
         if not (isinstance(candidates_of, ElevationScreen) and candidates_of.receivers is visible_of.receivers):
             return None
-        found = _instant_points(xt_lines, ev[:, 0, 0])
+        found = _instants(ev[:, 0, 0])
         if found is not None:
-            screen = (np.ascontiguousarray(found[0].reshape(-1, 4)), found[1], candidates_of.min_deg)
+            screen = (found[0], found[1], candidates_of.min_deg)
     check_execution(chunk, threads)
     visible, n_visible = np.empty(m * n, dtype=bool), np.empty(m, dtype=np.int32)
-    event, status, gdop = np.empty((m * 4, 2)), np.empty(m, dtype=np.int8), np.empty(m)
+    delta_d, delta_t, status, gdop = np.empty(m), np.empty(m), np.empty(m, dtype=np.int8), np.empty(m)
     _core.all_in_view_pass(
         np.ascontiguousarray(ev.reshape(-1, 2)),
         visible_of.kernel_rows(),
@@ -326,18 +336,16 @@ def _all_in_view_one_pass(ev, xt_lines, tx_lines, visible_of, candidates_of, chu
         tx_lines,
         visible,
         n_visible,
-        event,
+        delta_d,
+        delta_t,
         status,
         gdop,
         screen=screen,
         chunk=chunk,
         threads=threads,
     )
-    event = event.reshape(m, 4, 2)
     visible = visible.reshape(m, n)
     enough = n_visible >= 4
-    located = np.isfinite(event[:, 0, 0]) & enough
-    d, t = _dd_offsets(event, ev)
     nan = np.full(m, np.nan)
     return InViewResult(
         visible,
@@ -347,8 +355,8 @@ def _all_in_view_one_pass(ev, xt_lines, tx_lines, visible_of, candidates_of, chu
         nan,
         nan.copy(),
         gdop,
-        np.where(located, d, np.nan),
-        np.where(located, t, np.nan),
+        delta_d,
+        delta_t,
         status,
     )
 

@@ -48,8 +48,11 @@ pub struct InViewFix {
     /// Per satellite (line order): in view, and its XT solve Ok.
     pub visible: Vec<bool>,
     pub n_visible: usize,
-    /// The least-squares event (NaN with fewer than four in view or a failed solve).
-    pub event: Vec4,
+    /// Delta_d = |x' - x| and Delta_t = t' - t of the least-squares event x'
+    /// from the receiver's event x, metres (differences, squares and root in
+    /// double-double, then rounded; NaN where x' is).
+    pub delta_d_m: f64,
+    pub delta_t_m: f64,
     /// The least-squares status, or TooFewInView.
     pub status: Status,
     /// GDOP of the visible satellites (NaN with fewer than four).
@@ -109,8 +112,8 @@ pub fn all_in_view_batch(
         let used: Vec<Solved> = row.iter().zip(&vis).filter(|(_, &v)| v).map(|(s, _)| s.unwrap()).collect();
         let n_visible = used.len();
         if n_visible < 4 {
-            let nan = [DD::NAN; 4];
-            out.push(InViewFix { visible: vis, n_visible, event: nan, status: Status::TooFewInView, gdop: f64::NAN });
+            let (status, nan) = (Status::TooFewInView, f64::NAN);
+            out.push(InViewFix { visible: vis, n_visible, delta_d_m: nan, delta_t_m: nan, status, gdop: nan });
             continue;
         }
         let lines: Vec<&dyn WorldLine> = tx_lines.iter().zip(&vis).filter(|(_, &v)| v).map(|(l, _)| *l).collect();
@@ -118,6 +121,15 @@ pub fn all_in_view_batch(
         let fix = locate_lsq_from(&lines, &taus, &RootRule::Nearest(events[u]));
         let points = used.iter().map(|s| s.point.map(DD::from_f64));
         let gdop = dop_from_events(&events[u], points).map_or(f64::NAN, |d: Dop| d.gdop);
-        out.push(InViewFix { visible: vis, n_visible, event: fix.event, status: fix.status, gdop });
+        let (delta_d_m, delta_t_m) = offsets(&fix.event, &events[u]);
+        out.push(InViewFix { visible: vis, n_visible, delta_d_m, delta_t_m, status: fix.status, gdop });
     }
+}
+
+/// (|x' - x|, t' - t) in metres: the differences, their squares, sum and
+/// square root in double-double, each rounded to float64 at the end.
+pub fn offsets(located: &Vec4, truth: &Vec4) -> (f64, f64) {
+    let d: [DD; 4] = std::array::from_fn(|k| located[k] - truth[k]);
+    let dist = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
+    (dist.hi + dist.lo, d[0].hi + d[0].lo)
 }
