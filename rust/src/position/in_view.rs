@@ -66,8 +66,13 @@ struct Solved {
     point: [f64; 4],
 }
 
+/// Receivers per batch: each satellite's XT solves take the batch's
+/// candidate receivers `GROUP` at a time, so its lanes are full more often
+/// than with `GROUP` receivers per batch.
+pub const BATCH: usize = 4 * GROUP;
+
 /// The receivers `users` (indices into `events` and `sky.receivers`, at
-/// most `GROUP`): XT on `xt_lines`, least squares on `tx_lines` (same
+/// most `BATCH`): XT on `xt_lines`, least squares on `tx_lines` (same
 /// satellites, same order); pushes one `InViewFix` per receiver in order.
 pub fn all_in_view_batch(
     users: std::ops::Range<usize>,
@@ -78,7 +83,7 @@ pub fn all_in_view_batch(
 ) {
     let n = xt_lines.len();
     let b = users.len();
-    assert!(b <= GROUP, "a batch holds at most {GROUP} receivers");
+    assert!(b <= BATCH, "a batch holds at most {BATCH} receivers");
     let candidate = |u: usize, a: usize| match &sky.screen {
         None => true,
         Some(s) => {

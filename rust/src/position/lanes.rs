@@ -30,8 +30,8 @@ pub fn emission_times(line: &dyn WorldLine, events: &[Vec4], out: &mut [Emission
     emission_times_with(width(), line, events, out)
 }
 
-/// XT on `line` of the users in `users` (at most `GROUP`) that `wanted`
-/// marks, together in lanes: `each(user, emission)` for every solve, in
+/// XT on `line` of the users in `users` that `wanted` marks, `GROUP` of
+/// them at a time in lanes: `each(user, emission)` for every solve, in
 /// user order (none when no user is wanted).
 pub fn emission_times_of(
     line: &dyn WorldLine,
@@ -40,19 +40,24 @@ pub fn emission_times_of(
     wanted: impl Fn(usize) -> bool,
     mut each: impl FnMut(usize, &Emission),
 ) {
-    assert!(users.len() <= GROUP, "at most {GROUP} users at once");
     let (mut which, mut evs) = ([0usize; GROUP], [[DD::ZERO; 4]; GROUP]);
+    let mut ems = [Emission::skipped(super::status::Status::TooFewInView); GROUP];
     let mut m = 0;
+    let mut solve = |m: usize, which: &[usize], evs: &[Vec4]| {
+        emission_times(line, &evs[..m], &mut ems[..m]);
+        which[..m].iter().zip(&ems[..m]).for_each(|(&u, e)| each(u, e));
+    };
     for u in users.filter(|&u| wanted(u)) {
         (which[m], evs[m]) = (u, events[u]);
         m += 1;
+        if m == GROUP {
+            solve(m, &which, &evs);
+            m = 0;
+        }
     }
-    if m == 0 {
-        return;
+    if m > 0 {
+        solve(m, &which, &evs);
     }
-    let mut ems = [Emission::skipped(super::status::Status::TooFewInView); GROUP];
-    emission_times(line, &evs[..m], &mut ems[..m]);
-    which[..m].iter().zip(&ems[..m]).for_each(|(&u, e)| each(u, e));
 }
 
 /// `emission_times` at a given width (at most the CPU's).

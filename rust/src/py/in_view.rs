@@ -8,8 +8,7 @@ use super::visibility::{receivers_of, rows};
 use super::worldlines::{dd_rows, WorldLines};
 use crate::dd::DD;
 use crate::position::fill::{Cols, Widths};
-use crate::position::in_view::{all_in_view_batch, InViewFix, Screen, Sky};
-use crate::position::lanes::GROUP;
+use crate::position::in_view::{all_in_view_batch, InViewFix, Screen, Sky, BATCH};
 use crate::spacetime::Vec4;
 use crate::visibility::Mask;
 use crate::worldline::WorldLine;
@@ -90,7 +89,7 @@ fn all_in_view_pass(
     fill_batched(
         py,
         threads,
-        (m, chunk, GROUP),
+        (m, chunk, BATCH),
         (cols, &widths),
         |users, out: &mut Vec<InViewFix>| all_in_view_batch(users, ev, &sky, (&xr, &tr), out),
         |f, r, j| {
