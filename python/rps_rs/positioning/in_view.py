@@ -207,7 +207,10 @@ def position_in_view(
         With ``select="fixed"``: indices of the four satellites.
     visible_of : callable or None, optional
         ``visible_of(emission) -> (M, N) bool`` from the (M, N, 4) emission events; None:
-        every satellite is in view (the paper's assumption).
+        every satellite is in view (the paper's assumption). A
+        :class:`~rps_rs.receivers.visibility.VisibleFrom` of the M receivers (with
+        ``candidates_of`` None or their :func:`~rps_rs.receivers.visibility.elevation_screen`)
+        lets ``all-in-view`` run as one Rust pass (the same results, ~20 % less CPU time).
     chunk, threads : optional
         Execution only; results depend on neither.
     candidates_of : callable or None, optional

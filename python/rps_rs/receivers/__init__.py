@@ -12,7 +12,7 @@ from .earth_orientation import EopTable, eop_table
 from .events import ReceiverEvents, receiver_events
 from .geodetic import GeodeticSites, geodetic_sites
 from .timescales import coordinate_time_dd, parse_utc
-from .visibility import Visibility, occultation, visibility, visible
+from .visibility import ElevationScreen, Visibility, VisibleFrom, elevation_screen, occultation, visibility, visible
 
 __all__ = [
     "receiver_events",
@@ -27,4 +27,7 @@ __all__ = [
     "visible",
     "occultation",
     "Visibility",
+    "VisibleFrom",
+    "elevation_screen",
+    "ElevationScreen",
 ]
