@@ -114,7 +114,8 @@ pub fn all_in_view_batch(
             .iter()
             .map(|s| s.is_some_and(|s| visible(rx, [s.point[1], s.point[2], s.point[3]], &sky.mask)))
             .collect();
-        let used: Vec<Solved> = row.iter().zip(&vis).filter(|(_, &v)| v).map(|(s, _)| s.unwrap()).collect();
+        // a visible satellite was solved (Some)
+        let used: Vec<Solved> = row.iter().zip(&vis).filter_map(|(s, &v)| s.filter(|_| v)).collect();
         let n_visible = used.len();
         if n_visible < 4 {
             let (status, nan) = (Status::TooFewInView, f64::NAN);
