@@ -94,3 +94,13 @@ def test_too_few_in_view_is_a_status_with_nan(scene):
     assert (res.status[few] == Status.TOO_FEW_IN_VIEW).all()
     assert np.isnan(res.delta_d_m[few]).all() and np.isnan(res.gdop[few]).all()
     assert not res.used[few].any()
+
+
+def test_a_mask_outside_its_range_is_refused_as_visible_does(scene):
+    # the one-pass kernel reads the mask without calling visible(): VisibleFrom checks it up front
+    rx = scene[0]
+    for bad in (91.0, -90.5, float("nan")):
+        with pytest.raises(ValueError, match="mask_deg"):
+            visible(rx, np.zeros(rx.shape + (1, 3)), mask_deg=bad)
+        with pytest.raises(ValueError, match="mask_deg"):
+            VisibleFrom(rx, bad)

@@ -259,6 +259,10 @@ class VisibleFrom:
     #: Thread-pool size of a call (None: the global pool); no result depends on it.
     threads: int | None = None
 
+    def __post_init__(self) -> None:
+        # visible()'s check, up front: the one-pass kernel reads mask_deg without calling visible()
+        object.__setattr__(self, "mask_deg", _mask(self.mask_deg))
+
     def __call__(self, emission) -> np.ndarray:
         return visible(self.receivers, emission, mask_deg=self.mask_deg, threads=self.threads)
 

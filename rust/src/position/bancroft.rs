@@ -121,9 +121,9 @@ pub fn bancroft_fast(rows: &Rows) -> Vec<[f64; 4]> {
     if rows.h.len() < 4 {
         return vec![];
     }
-    let rows: Vec<([f64; 4], [f64; 2])> = rows.h.iter().map(row).collect();
-    let m = OMatrix::<f64, Dyn, U4>::from_fn(rows.len(), |a, k| rows[a].0[k]);
-    let mut rhs = OMatrix::<f64, Dyn, U2>::from_fn(rows.len(), |a, k| rows[a].1[k]);
+    let mb: Vec<([f64; 4], [f64; 2])> = rows.h.iter().map(row).collect();
+    let m = OMatrix::<f64, Dyn, U4>::from_fn(mb.len(), |a, k| mb[a].0[k]);
+    let mut rhs = OMatrix::<f64, Dyn, U2>::from_fn(mb.len(), |a, k| mb[a].1[k]);
     let qr = m.qr();
     let r = qr.r();
     let diag = [0, 1, 2, 3].map(|k| r[(k, k)].abs());

@@ -99,12 +99,7 @@ pub fn all_in_view_batch(
             users.clone(),
             events,
             |u| candidate(u, a),
-            |u, e| {
-                if e.status == Status::Ok {
-                    let s = Solved { tau: e.tau, point: e.last().0.map(|c| c.hi + c.lo) };
-                    solved[(u - users.start) * n + a] = Some(s);
-                }
-            },
+            |u, e| solved[(u - users.start) * n + a] = e.point().map(|point| Solved { tau: e.tau, point }),
         );
     }
     for (j, u) in users.enumerate() {

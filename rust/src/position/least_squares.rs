@@ -454,42 +454,44 @@ fn fast_start(g: &[Vec4]) -> Option<Centre> {
 }
 
 /// S at o + y from the rows h_A = E_A - o, in float64, and a bound on its
-/// error: with d = y - h_A, each r_A = d^0 - |d_vec| is within e_A = 8 eps
-/// (|h_A| + |y|) (the rows' rounding, then the float64 work), so each
-/// square is within 2 |r_A| e_A + e_A^2, plus N eps S for the sum; the
-/// bound doubles all of that.
+/// error from the exact S (`sum_sq_within`, one float64 sum): with d = y -
+/// h_A, each r_A = d^0 - |d_vec| is within e_A = 8 eps (|h_A| + |y|) (the
+/// rows' rounding, then the float64 work).
 fn sum_sq_rows(y: &[f64; 4], h: &[[f64; 4]]) -> [f64; 2] {
-    const EPS: f64 = f64::EPSILON;
     let size = |v: &[f64; 4]| v.iter().fold(0.0f64, |m, c| m + c.abs());
-    let (mut s, mut b) = (0.0, 0.0);
-    for ha in h {
+    let terms = h.iter().map(|ha| {
         let d: [f64; 4] = std::array::from_fn(|k| y[k] - ha[k]);
         let r = d[0] - (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
-        let e = 8.0 * EPS * (size(ha) + size(y));
-        s += r * r;
-        b += 2.0 * r.abs() * e + e * e;
-    }
-    [s, 2.0 * (b + h.len() as f64 * EPS * s)]
+        (r, 8.0 * f64::EPSILON * (size(ha) + size(y)))
+    });
+    sum_sq_within(terms, h.len(), 1.0)
 }
 
 /// S of the event x in float64 and a bound on its difference from
 /// `sum_sq` of the double-double residuals. With d = x - E_A rounded from
 /// double-double (1 ulp), r_A = d^0 - |d_vec| is within e_A = 4 eps
-/// (|d^0| + |d_vec|) of the double-double r_A, so each square is within
-/// 2 |r_A| e_A + e_A^2, and the two float64 sums of N squares round by at
-/// most N eps S each; the bound doubles all of that.
+/// (|d^0| + |d_vec|) of the double-double r_A, and two float64 sums of N
+/// squares are compared (`sum_sq_within`).
 fn sum_sq_bound(x: &Vec4, g: &[Vec4]) -> [f64; 2] {
-    const EPS: f64 = f64::EPSILON;
-    let (mut s, mut b) = (0.0, 0.0);
-    for ga in g {
+    let terms = g.iter().map(|ga| {
         let d = sub(x, ga).map(|c| c.hi);
         let dist = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
-        let r = d[0] - dist;
-        let e = 4.0 * EPS * (d[0].abs() + dist);
+        (d[0] - dist, 4.0 * f64::EPSILON * (d[0].abs() + dist))
+    });
+    sum_sq_within(terms, g.len(), 2.0)
+}
+
+/// S = sum r_A^2 in float64 of residuals r_A each within e_A of its exact
+/// value, and a bound on the error: each square within 2 |r_A| e_A + e_A^2,
+/// plus `sums` float64 sums of the N squares rounding by at most N eps S
+/// each; the bound doubles all of that. `terms`: (r_A, e_A).
+fn sum_sq_within(terms: impl Iterator<Item = (f64, f64)>, n: usize, sums: f64) -> [f64; 2] {
+    let (mut s, mut b) = (0.0, 0.0);
+    for (r, e) in terms {
         s += r * r;
         b += 2.0 * r.abs() * e + e * e;
     }
-    [s, 2.0 * (b + 2.0 * g.len() as f64 * EPS * s)]
+    [s, 2.0 * (b + sums * n as f64 * f64::EPSILON * s)]
 }
 
 /// The start without two admissible roots to tell apart by S: TX's choice, or Bancroft.

@@ -63,6 +63,12 @@ impl Emission {
         Emission::fail(status, 0)
     }
 
+    /// The emission point of a converged solve rounded to float64 (hi + lo
+    /// of `last`'s X), for float64 uses such as visibility; None unless Ok.
+    pub fn point(&self) -> Option<[f64; 4]> {
+        (self.status == Status::Ok).then(|| self.last().0.map(|c| c.hi + c.lo))
+    }
+
     /// X and U of the last evaluated iterate, X carried to `tau` by one
     /// first-order step X + U (tau - at): enough for float64 diagnostics
     /// such as the Jacobian. The final step is up to ~1e-2 m (the float64

@@ -60,13 +60,13 @@ fn all_in_view_pass(
     let screen_in = match &screen {
         None => None,
         Some((times, inst, min_deg)) => {
-            let times = times.as_slice().map_err(|_| PyValueError::new_err("screen instants: must be C-contiguous"))?;
+            let times = times.as_slice().map_err(|_| PyValueError::new_err("screen times: must be C-contiguous"))?;
             let t = times.len();
-            let pts = py.allow_threads(|| instant_points(times, &xr));
             let inst = inst.as_slice().map_err(|_| PyValueError::new_err("screen instants: must be C-contiguous"))?;
             if inst.len() != m || inst.iter().any(|&i| i < 0 || i as usize >= t) {
                 return Err(PyValueError::new_err(format!("screen instants: expected {m} indices in 0..{t}")));
             }
+            let pts = py.allow_threads(|| instant_points(times, &xr));
             Some((pts, inst.iter().map(|&i| i as usize).collect::<Vec<_>>(), min_deg.to_radians().sin()))
         }
     };

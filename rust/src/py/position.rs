@@ -296,8 +296,7 @@ impl XtRow {
     const SKIPPED: XtRow = XtRow { tau: DD::NAN, status: Status::TooFewInView, evals: 0, point: [f64::NAN; 4] };
 
     fn of(e: &Emission, with_point: bool) -> XtRow {
-        let ok = with_point && e.status == Status::Ok;
-        let point = if ok { e.last().0.map(|c| c.hi + c.lo) } else { [f64::NAN; 4] };
+        let point = e.point().filter(|_| with_point).unwrap_or([f64::NAN; 4]);
         XtRow { tau: e.tau, status: e.status, evals: e.evals, point }
     }
 }

@@ -107,18 +107,16 @@ fn elevation_screen_kernel(
     threads: Option<usize>,
 ) -> PyResult<()> {
     let sin_min = min_deg.to_radians().sin();
-    per_pair(py, (&receivers, &emission, &out), (chunk, threads), |rx| *rx, |rx, s| may_rise_above(rx, s, sin_min))
+    per_pair(py, (&receivers, &emission, &out), (chunk, threads), |rx, s| may_rise_above(rx, s, sin_min))
 }
 
 /// `out[k] = test(receiver, point)` for every (receiver, point) pair of
-/// `receiver_rows`, receiver-major; each task takes whole receivers, and
-/// `prepare` runs once per receiver (what its tests share).
-fn per_pair<P>(
+/// `receiver_rows`, receiver-major; each batch is one receiver's points.
+fn per_pair(
     py: Python<'_>,
     (receivers, emission, out): (&PyReadonlyArray2<'_, f64>, &PyReadonlyArray2<'_, f64>, &Bound<'_, PyArray1<bool>>),
     (chunk, threads): (usize, Option<usize>),
-    prepare: impl Fn(&Receiver) -> P + Sync + Send,
-    test: impl Fn(&P, [f64; 3]) -> bool + Sync + Send,
+    test: impl Fn(&Receiver, [f64; 3]) -> bool + Sync + Send,
 ) -> PyResult<()> {
     let (rxs, em, n) = receiver_rows(receivers, emission)?;
     let m = rxs.len();
@@ -127,8 +125,8 @@ fn per_pair<P>(
     let widths = Widths { bools: vec![1], ..Default::default() };
     // batches of n pairs from multiples of n: one receiver each
     let per_receiver = |r: std::ops::Range<usize>, out: &mut Vec<bool>| {
-        let p = prepare(&rxs[r.start / n]);
-        out.extend(r.map(|k| test(&p, em.get(k))));
+        let rx = &rxs[r.start / n];
+        out.extend(r.map(|k| test(rx, em.get(k))));
     };
     let sizes = (m * n, chunk.saturating_mul(n.max(1)), n);
     fill_batched(py, threads, sizes, (cols, &widths), per_receiver, |v, r, j| r.bools(0, j, [*v]))
@@ -148,7 +146,7 @@ fn visible_kernel(
     threads: Option<usize>,
 ) -> PyResult<()> {
     let mask = Mask::new(mask_deg);
-    per_pair(py, (&receivers, &emission, &out), (chunk, threads), |rx| *rx, |rx, s| visible(rx, s, &mask))
+    per_pair(py, (&receivers, &emission, &out), (chunk, threads), |rx, s| visible(rx, s, &mask))
 }
 
 /// Elevation (deg), azimuth (deg), clears, visible and status of every
