@@ -3,7 +3,8 @@
 The users of a Nside 64 surface map (49 152 receivers on the WGS84 ellipsoid,
 h = 0, at 19 h after the preset epoch), galileo-fs + gps-sps (48 satellites),
 case all, direction paper. Timed alternately in one process, best of
-``--repeats``, world lines built once beforehand (not timed):
+``--repeats`` rounds (the fixed map, ~5x shorter, runs ``FIXED_RUNS`` times
+per round), world lines built once beforehand (not timed):
 
 * fixed: the paper's map kernel on four satellites (``u_errors``: XT on the
   nominal lines, TX on the perturbed ones) for the same users;
@@ -95,11 +96,15 @@ def measure(
     cpu = dict(best)
     for _ in range(repeats):
         for name, job in jobs.items():  # alternated in one process
-            t0, c0 = time.perf_counter(), time.process_time()
-            res = job()
-            best[name] = min(best[name], time.perf_counter() - t0)
-            cpu[name] = min(cpu[name], time.process_time() - c0)
-            del res
+            # the fixed map is ~5x shorter than the others: timed FIXED_RUNS times per round, so that
+            # its best is taken over as much machine time as theirs (a short job's best of few runs is
+            # the noisier; the more runs, the lower the best, the higher the ratios)
+            for _ in range(FIXED_RUNS if name == FIXED_JOB else 1):
+                t0, c0 = time.perf_counter(), time.process_time()
+                res = job()
+                best[name] = min(best[name], time.perf_counter() - t0)
+                cpu[name] = min(cpu[name], time.process_time() - c0)
+                del res
     n_vis = np.concatenate([r.n_visible for r in jobs[MAX_J_JOB]()])
     return best, cpu, npix, n_vis
 
@@ -108,6 +113,7 @@ FIXED_JOB = "fixed (u_errors, 4 satellites)"
 MAX_J_JOB = "max-j (48 candidates, in view)"
 ALL_JOB = "all-in-view (48 candidates)"
 TARGETS = {MAX_J_JOB: 10.0, ALL_JOB: 5.0}
+FIXED_RUNS = 5
 
 
 def pairings(quick: bool = False) -> list[dict]:

@@ -37,5 +37,9 @@ pub mod worldline;
 
 #[cfg(feature = "python")]
 mod py;
+
+#[cfg(feature = "python")]
+#[global_allocator]
+static ALLOC: mimalloc::MiMalloc = mimalloc::MiMalloc;
 #[cfg(test)]
 mod tests;

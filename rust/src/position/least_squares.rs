@@ -94,6 +94,7 @@
 
 use super::bancroft::{bancroft, bancroft_fast, Rows};
 use super::batch::Lines;
+use super::centre::Centre;
 use super::status::Status;
 use super::tx::{choose, locate, Location, RootRule};
 use crate::dd::DD;
@@ -176,79 +177,6 @@ pub fn residuals(x: &Vec4, g: &[Vec4]) -> Vec<DD> {
 /// S = sum r_A^2 in float64 (a merit value; each r_A is already DD-accurate).
 fn sum_sq(r: &[DD]) -> f64 {
     r.iter().map(|v| v.hi * v.hi).sum()
-}
-
-/// The light-cone equations around a double-double centre c: per
-/// satellite d_A = c_vec - x_A_vec and rho_A = |d_A| rounded to float64, and
-/// the double-double r_A(c). One pass of double-double arithmetic; the
-/// residuals and unit vectors at c + y for a float64 offset y are then
-/// float64 work (`at`).
-struct Centre {
-    c: Vec4,
-    d: Vec<[f64; 3]>,
-    rho: Vec<f64>,
-    r: Vec<DD>,
-    /// r_A(c) in double-double (else float64, `coarse`).
-    exact: bool,
-}
-
-impl Centre {
-    fn new(c: Vec4, g: &[Vec4]) -> Centre {
-        let k = g.len();
-        let mut cen =
-            Centre { c, d: Vec::with_capacity(k), rho: Vec::with_capacity(k), r: Vec::with_capacity(k), exact: true };
-        cen.move_to(c, g);
-        cen
-    }
-
-    /// A float64 centre at c = o + y from the rows h_A = E_A - o, no
-    /// double-double pass: d_A = y_vec - h_A_vec, rho_A = |d_A| and r_A(c) =
-    /// (y - h_A)^0 - rho_A in float64 (error a few eps |h_A|, ~1e-8 m for
-    /// GNSS). It steers the first steps from Bancroft's start;
-    /// `Iterate::take` replaces it by a double-double centre once a step is
-    /// below `RECENTRE_STEP_M`.
-    fn coarse(rows: &Rows, y: &[f64; 4]) -> Centre {
-        let d: Vec<[f64; 4]> = rows.h.iter().map(|h| std::array::from_fn(|k| y[k] - h[k])).collect();
-        let rho: Vec<f64> = d.iter().map(|v| (v[1] * v[1] + v[2] * v[2] + v[3] * v[3]).sqrt()).collect();
-        Centre {
-            c: rows.event(y),
-            r: d.iter().zip(&rho).map(|(v, p)| DD::from_f64(v[0] - p)).collect(),
-            d: d.iter().map(|v| [v[1], v[2], v[3]]).collect(),
-            rho,
-            exact: false,
-        }
-    }
-
-    /// The same centre at c (its storage kept).
-    fn move_to(&mut self, c: Vec4, g: &[Vec4]) {
-        self.c = c;
-        self.exact = true;
-        self.d.clear();
-        self.rho.clear();
-        self.r.clear();
-        for ga in g {
-            let v = sub(&c, ga);
-            let n = norm3(&v);
-            self.d.push([v[1].hi, v[2].hi, v[3].hi]);
-            self.rho.push(n.hi);
-            self.r.push(v[0] - n);
-        }
-    }
-
-    /// r_A(c + y) = r_A(c) + y^0 - (|d_A + y_vec| - rho_A), the difference of
-    /// norms as (2 d_A . y + |y|^2) / (|d_A + y| + rho_A), so that its error
-    /// is a few eps |y| (plus r_A(c)'s double-double error), and the unit
-    /// vectors n_A = (d_A + y_vec) / |d_A + y_vec| of the Jacobian rows.
-    fn at(&self, y: &[f64; 4], r: &mut [f64], n: &mut [[f64; 3]]) {
-        let yy = y[1] * y[1] + y[2] * y[2] + y[3] * y[3];
-        for (a, (d, &rho)) in self.d.iter().zip(&self.rho).enumerate() {
-            let w = [d[0] + y[1], d[1] + y[2], d[2] + y[3]];
-            let rw = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
-            let dy = 2.0 * (d[0] * y[1] + d[1] * y[2] + d[2] * y[3]) + yy;
-            r[a] = (self.r[a] + (y[0] - dy / (rw + rho))).hi;
-            n[a] = [w[0] / rw, w[1] / rw, w[2] / rw];
-        }
-    }
 }
 
 /// J with rows (1, -n_A), factored.

@@ -8,6 +8,7 @@
 
 pub mod bancroft;
 pub mod batch;
+mod centre;
 pub mod dop;
 pub mod fill;
 pub mod in_view;

@@ -1,0 +1,223 @@
+//! The least squares' linearisation centre (`least_squares`): the
+//! light-cone equations of N emission events E_A around an event c, one
+//! double-double pass per centre, float64 work at every offset c + y.
+//!
+//! The double-double pass (`Centre::move_to`: per satellite the four
+//! differences c - E_A, the spatial norm and r_A(c)) is the least squares'
+//! only double-double work per solve; with N ~ 15 satellites in view it
+//! runs the satellites 4 at a time in AVX2 lanes (with FMA; wherever
+//! `dd::cpu::width` allows lanes at all), each lane the scalar operations
+//! in the scalar order (`dd/lanes.rs`), so the bits are the scalar pass's
+//! on every CPU. A lane whose squared norm is in (0, 1e-270) (where the
+//! scalar square root rescales) is recomputed by the scalar code. Measured
+//! on the receivers benchmark (BENCHMARKS.md), 4 lanes take ~3% off the
+//! all-in-view cost against the scalar pass, 8 AVX-512 lanes nothing: the
+//! pass is a short dependent chain per group, and four narrower groups
+//! overlap better than two wide ones.
+
+use super::bancroft::Rows;
+use crate::dd::cpu::{width, Width};
+use crate::dd::DD;
+use crate::spacetime::{norm3, sub, Vec4};
+
+/// The light-cone equations around a centre c: per satellite d_A = c_vec -
+/// x_A_vec and rho_A = |d_A| rounded to float64, and r_A(c) = (c - E_A)^0 -
+/// |d_A| (double-double at an exact centre). The residuals and unit
+/// vectors at c + y for a float64 offset y are then float64 work (`at`).
+pub(super) struct Centre {
+    pub(super) c: Vec4,
+    pub(super) d: Vec<[f64; 3]>,
+    pub(super) rho: Vec<f64>,
+    pub(super) r: Vec<DD>,
+    /// r_A(c) in double-double (else float64, `coarse`).
+    pub(super) exact: bool,
+}
+
+impl Centre {
+    pub(super) fn new(c: Vec4, g: &[Vec4]) -> Centre {
+        let k = g.len();
+        let mut cen =
+            Centre { c, d: Vec::with_capacity(k), rho: Vec::with_capacity(k), r: Vec::with_capacity(k), exact: true };
+        cen.move_to(c, g);
+        cen
+    }
+
+    /// A float64 centre at c = o + y from the rows h_A = E_A - o, no
+    /// double-double pass: d_A = y_vec - h_A_vec, rho_A = |d_A| and r_A(c) =
+    /// (y - h_A)^0 - rho_A in float64 (error a few eps |h_A|, ~1e-8 m for
+    /// GNSS). It steers the first steps from Bancroft's start; the least
+    /// squares replace it by a double-double centre once a step is short.
+    pub(super) fn coarse(rows: &Rows, y: &[f64; 4]) -> Centre {
+        let k = rows.h.len();
+        let mut cen = Centre {
+            c: rows.event(y),
+            d: Vec::with_capacity(k),
+            rho: Vec::with_capacity(k),
+            r: Vec::with_capacity(k),
+            exact: false,
+        };
+        for h in &rows.h {
+            let v: [f64; 4] = std::array::from_fn(|k| y[k] - h[k]);
+            let rho = (v[1] * v[1] + v[2] * v[2] + v[3] * v[3]).sqrt();
+            cen.d.push([v[1], v[2], v[3]]);
+            cen.rho.push(rho);
+            cen.r.push(DD::from_f64(v[0] - rho));
+        }
+        cen
+    }
+
+    /// The same centre at c (its storage kept): the double-double pass, in
+    /// lanes where the CPU has them (see the module docs).
+    pub(super) fn move_to(&mut self, c: Vec4, g: &[Vec4]) {
+        self.c = c;
+        self.exact = true;
+        let k = g.len();
+        self.d.resize(k, [0.0; 3]);
+        self.rho.resize(k, 0.0);
+        self.r.resize(k, DD::ZERO);
+        pass_with(width(), &c, g, (&mut self.d, &mut self.rho, &mut self.r));
+    }
+
+    /// r_A(c + y) = r_A(c) + y^0 - (|d_A + y_vec| - rho_A), the difference of
+    /// norms as (2 d_A . y + |y|^2) / (|d_A + y| + rho_A), so that its error
+    /// is a few eps |y| (plus r_A(c)'s double-double error), and the unit
+    /// vectors n_A = (d_A + y_vec) / |d_A + y_vec| of the Jacobian rows.
+    pub(super) fn at(&self, y: &[f64; 4], r: &mut [f64], n: &mut [[f64; 3]]) {
+        let yy = y[1] * y[1] + y[2] * y[2] + y[3] * y[3];
+        for (a, (d, &rho)) in self.d.iter().zip(&self.rho).enumerate() {
+            let w = [d[0] + y[1], d[1] + y[2], d[2] + y[3]];
+            let rw = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+            let dy = 2.0 * (d[0] * y[1] + d[1] * y[2] + d[2] * y[3]) + yy;
+            r[a] = (self.r[a] + (y[0] - dy / (rw + rho))).hi;
+            n[a] = [w[0] / rw, w[1] / rw, w[2] / rw];
+        }
+    }
+}
+
+/// The pass's outputs per satellite: d_A, rho_A, r_A(c).
+type PassOut<'a> = (&'a mut [[f64; 3]], &'a mut [f64], &'a mut [DD]);
+
+/// One satellite's term of the pass: d_A, rho_A and r_A(c) (the scalar code).
+#[inline]
+fn term(c: &Vec4, ga: &Vec4) -> ([f64; 3], f64, DD) {
+    let v = sub(c, ga);
+    let n = norm3(&v);
+    ([v[1].hi, v[2].hi, v[3].hi], n.hi, v[0] - n)
+}
+
+/// The double-double pass at a given width (at most the CPU's): AVX2
+/// lanes at either SIMD width (see the module docs).
+fn pass_with(width: Width, c: &Vec4, g: &[Vec4], out: PassOut<'_>) {
+    #[cfg(target_arch = "x86_64")]
+    if width != Width::Scalar {
+        // SAFETY: width() reports AVX2 + FMA (with or without AVX-512F) on this CPU
+        return unsafe { x86::pass_avx2(c, g, out) };
+    }
+    let (d, rho, r) = out;
+    for (a, ga) in g.iter().enumerate() {
+        (d[a], rho[a], r[a]) = term(c, ga);
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    use super::*;
+    use crate::dd::lanes::{Lane, DL, F4};
+
+    #[target_feature(enable = "avx2,fma")]
+    pub unsafe fn pass_avx2(c: &Vec4, g: &[Vec4], out: PassOut<'_>) {
+        pass::<F4>(c, g, out)
+    }
+
+    /// Component k of up to 8 events, padded with the last one.
+    #[inline(always)]
+    fn column(e: &[Vec4], k: usize) -> [DD; 8] {
+        let mut col = [e[e.len() - 1][k]; 8];
+        for (x, ea) in col.iter_mut().zip(e) {
+            *x = ea[k];
+        }
+        col
+    }
+
+    /// `term` for `V::N` satellites at a time, a partial last group padded
+    /// with its last satellite; the lanes the square root marks are the
+    /// scalar code's.
+    #[inline(always)]
+    unsafe fn pass<V: Lane>(c: &Vec4, g: &[Vec4], (d, rho, r): PassOut<'_>) {
+        let n = V::N;
+        for s in (0..g.len()).step_by(n) {
+            let len = n.min(g.len() - s);
+            // v = c - E_A per component; |v_vec|^2 as dot3's FMA copy (mul_dd_g::<true>, add_dd)
+            let v: [DL<V>; 4] = std::array::from_fn(|k| DL::<V>::splat(c[k]).sub(DL::load(&column(&g[s..s + len], k))));
+            let sq = v[1].mul_fma(v[1]).add(v[2].mul_fma(v[2])).add(v[3].mul_fma(v[3]));
+            let (nrm, tiny) = sq.sqrt();
+            let res = v[0].sub(nrm);
+            let (mut vh, mut nh, mut rs) = ([[0.0; 8]; 3], [0.0; 8], [DD::ZERO; 8]);
+            for k in 0..3 {
+                v[k + 1].hi.store(&mut vh[k]);
+            }
+            nrm.hi.store(&mut nh);
+            res.store(&mut rs);
+            let redo = V::bits(tiny);
+            for i in 0..len {
+                let a = s + i;
+                (d[a], rho[a], r[a]) =
+                    if redo & (1 << i) != 0 { term(c, &g[a]) } else { ([vh[0][i], vh[1][i], vh[2][i]], nh[i], rs[i]) };
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dd::cpu::{has_avx2_fma, has_avx512f};
+
+    /// Oracle: the scalar `term` per satellite. At every width the CPU
+    /// has, the pass gives its bits for any number of satellites (partial
+    /// groups), GNSS distances, a satellite at the centre itself (norm 0),
+    /// one at ~1e-140 m (the square root's rescaled range), and non-finite
+    /// events.
+    #[test]
+    fn lanes_have_the_scalar_terms_bits() {
+        let mut widths = vec![Width::Scalar];
+        if has_avx2_fma() {
+            widths.push(Width::Avx2);
+        }
+        if has_avx512f() && has_avx2_fma() {
+            widths.push(Width::Avx512);
+        }
+        let mut s = 0.427_f64;
+        let mut next = move || {
+            s = (s * 3.7 + 0.123).fract();
+            s
+        };
+        let c: Vec4 =
+            [DD::from_f64(6.8e13) + 1e-4 / 3.0, DD::from_f64(6.4e6) / 3.0, DD::from_f64(-1.1e6), DD::ONE / 7.0];
+        for n in [1, 4, 7, 8, 9, 15, 17, 48] {
+            let mut g: Vec<Vec4> = (0..n)
+                .map(|_| {
+                    let p = [3e7 * (2.0 * next() - 1.0), 3e7 * (2.0 * next() - 1.0), 3e7 * (2.0 * next() - 1.0)];
+                    [c[0] - 8e7 * next(), c[1] + p[0] / 3.0, c[2] + p[1] / 7.0, c[3] + p[2] / 11.0]
+                })
+                .collect();
+            if n >= 9 {
+                g[2] = c;
+                g[5] = [c[0] - 1.0, c[1] + 1e-140, c[2], c[3]];
+                g[7][3] = DD::NAN;
+                g[8][0] = DD::from_f64(f64::INFINITY);
+            }
+            let want: Vec<_> = g.iter().map(|ga| term(&c, ga)).collect();
+            let key = |(d, rho, r): &([f64; 3], f64, DD)| {
+                (d.map(f64::to_bits), rho.to_bits(), r.hi.to_bits(), r.lo.to_bits())
+            };
+            for &w in &widths {
+                let (mut d, mut rho, mut r) = (vec![[0.0; 3]; n], vec![0.0; n], vec![DD::ZERO; n]);
+                pass_with(w, &c, &g, (&mut d, &mut rho, &mut r));
+                for a in 0..n {
+                    assert_eq!(key(&(d[a], rho[a], r[a])), key(&want[a]), "{w:?} n {n} satellite {a}");
+                }
+            }
+        }
+    }
+}
