@@ -466,6 +466,48 @@ def test_store_without_the_direct_chunk_path_writes_through_zarr_and_reads_back_
         assert back.sel(dict(spec.coords))[name].values.tobytes() == arrays[name].tobytes()
 
 
+@pytest.mark.parametrize("direct", [True, False], ids=["chunk-files", "zarr-item-access"])
+def test_a_chunk_stored_short_fails_the_read_back_and_leaves_the_map_unmarked(
+    tmp_path, serial_store, monkeypatch, direct
+):
+    """Oracle: the values themselves. A chunk file that does not hold what was encoded (here its last byte
+    lost, as by a short write) is an OutputError naming the map and variable, before any marker."""
+    from rps_rs import OutputError
+    from rps_rs.sweep import chunks
+    from rps_rs.sweep.store import prepare_store
+
+    config = parse_config(GRID)
+    store = prepare_store(tmp_path / "short.zarr", config)
+    if not direct:
+        store._files = {}
+    ds, _, _ = open_dataset(serial_store)
+    spec = expand(config)[2]
+    arrays = {name: ds.sel(dict(spec.coords))[name].values for name in VARIABLES}
+    real = chunks.write_whole
+
+    def short(path, data):
+        real(path, data[:-1] if path.parent.parent.name != MARKERS and "tetra_volume" in str(path) else data)
+
+    monkeypatch.setattr(chunks, "write_whole", short)
+    if not direct:  # through zarr: its store writes the chunk; cut it short after zarr wrote it
+        import zarr
+
+        orig = zarr.Array.__setitem__
+
+        def setitem(self, key, value):
+            orig(self, key, value)
+            if self.name.endswith("tetra_volume"):
+                for f in (store.path / "tetra_volume").rglob("*"):
+                    if f.is_file() and f.name != "zarr.json":
+                        f.write_bytes(f.read_bytes()[:-1])
+
+        monkeypatch.setattr(zarr.Array, "__setitem__", setitem)
+    with pytest.raises(OutputError, match=f"map {spec.label()} tetra_volume read back differs"):
+        store.write_map(spec, arrays)
+    assert not (store.path / MARKERS / f"{spec.key()}.json").exists()
+    assert not store.is_verified(spec)
+
+
 @pytest.mark.parametrize("n_workers", [1, 2, 3, 8, 1000])
 def test_batches_hold_every_map_once_one_world_line_key_each_in_the_grids_order(config, n_workers):
     """Oracle: the grid itself (every map once, keys never mixed, order kept within a key) and the size rule."""

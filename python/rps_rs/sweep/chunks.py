@@ -88,15 +88,22 @@ class ChunkFile:
             buf = codec._decode_sync(buf, self._spec)
         return np.asarray(self._array_bytes._decode_sync(buf, self._spec).as_numpy_array()).reshape(self.shape)
 
-    def write(self, chunk: tuple, values: np.ndarray) -> None:
-        """Write one whole chunk (:func:`write_whole`; a chunk cut short is caught by the read-back)."""
+    def write(self, chunk: tuple, values: np.ndarray) -> bytes:
+        """Write one whole chunk (:func:`write_whole`); returns the bytes written, for the read-back
+        (:meth:`stored`) that catches a chunk cut short."""
         target = self.path(chunk)
         target.parent.mkdir(parents=True, exist_ok=True)
-        write_whole(target, self.encode(values))
+        data = self.encode(values)
+        write_whole(target, data)
+        return data
+
+    def stored(self, chunk: tuple) -> bytes:
+        """The chunk's bytes as stored (FileNotFoundError if it was never written)."""
+        return self.path(chunk).read_bytes()
 
     def read(self, chunk: tuple) -> np.ndarray:
         """The chunk's values as stored (FileNotFoundError if it was never written)."""
-        return self.decode(self.path(chunk).read_bytes())
+        return self.decode(self.stored(chunk))
 
 
 def chunk_files(group: Any, names) -> Optional[dict]:

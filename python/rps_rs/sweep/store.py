@@ -273,21 +273,36 @@ class SweepStore:
     def _marker(self, spec: MapSpec) -> Path:
         return self.path / MARKERS / f"{spec.key()}.json"
 
-    def _put(self, spec: MapSpec, name: str, values: np.ndarray) -> None:
+    def _put(self, spec: MapSpec, name: str, values: np.ndarray) -> bytes | None:
+        """Write the map's chunk of ``name``; the bytes written (None through zarr's item access)."""
         files = self._chunk_files()
         if files is None:
             self._arrays()[name][spec.index] = values
-        else:
-            f = files[name]
-            f.write((*spec.index, *(0,) * (len(f.shape) - len(spec.index))), values)
+            return None
+        f = files[name]
+        return f.write(self._chunk(f, spec), values)
 
     def _get(self, spec: MapSpec, name: str) -> np.ndarray:
         files = self._chunk_files()
         if files is None:
             return np.asarray(self._arrays()[name][spec.index])
         f = files[name]
-        chunk = (*spec.index, *(0,) * (len(f.shape) - len(spec.index)))
-        return f.read(chunk).reshape(f.shape[len(spec.index) :])
+        return f.read(self._chunk(f, spec)).reshape(f.shape[len(spec.index) :])
+
+    def _reads_back(self, spec: MapSpec, name: str, values: np.ndarray, data: bytes | None) -> bool:
+        """Whether the map's chunk of ``name`` as stored is what was written: its bytes equal to ``data``
+        (the encoding :meth:`_put` wrote; the codecs are deterministic and lossless, so equal bytes decode
+        to the values), or, through zarr's item access, its decoded values equal to ``values`` byte for byte."""
+        if data is not None:
+            f = self._chunk_files()[name]  # type: ignore[index]
+            return f.stored(self._chunk(f, spec)) == data
+        back = self._get(spec, name)
+        return back.dtype == values.dtype and back.shape == values.shape and back.tobytes() == values.tobytes()
+
+    @staticmethod
+    def _chunk(f, spec: MapSpec) -> tuple:
+        """The chunk index of the map ``spec`` in the array of ``f`` (one chunk per map)."""
+        return (*spec.index, *(0,) * (len(f.shape) - len(spec.index)))
 
     def begin_run(self, token: str | None = None) -> str:
         """Mark the store as in use by a run: a token file ``rps-sweep-done/.run-<token>`` (``token``: one of
@@ -332,11 +347,9 @@ class SweepStore:
         written = {
             name: np.ascontiguousarray(arrays[name], dtype=dtype) for name, dtype in _variables(self.config).items()
         }
+        data = {name: self._put(spec, name, values) for name, values in written.items()}
         for name, values in written.items():
-            self._put(spec, name, values)
-        for name, values in written.items():
-            back = self._get(spec, name)  # decoded from the stored bytes, compared with the values byte for byte
-            if back.dtype != values.dtype or back.shape != values.shape or back.tobytes() != values.tobytes():
+            if not self._reads_back(spec, name, values, data[name]):
                 raise OutputError(f"store {str(self.path)!r}: map {spec.label()} {name} read back differs")
         digests = {name: digest(values) for name, values in written.items()}
         marker = {"index": list(spec.index), "coords": [list(c) for c in spec.coords], "sha256": digests}
