@@ -208,9 +208,9 @@ mod tests {
                 g[8][0] = DD::from_f64(f64::INFINITY);
             }
             let want: Vec<_> = g.iter().map(|ga| term(&c, ga)).collect();
-            let key = |(d, rho, r): &([f64; 3], f64, DD)| {
-                (d.map(f64::to_bits), rho.to_bits(), r.hi.to_bits(), r.lo.to_bits())
-            };
+            // the bits, a NaN as any NaN (Rust leaves a NaN's sign and payload unspecified)
+            let b = |v: f64| if v.is_nan() { f64::NAN.to_bits() } else { v.to_bits() };
+            let key = |(d, rho, r): &([f64; 3], f64, DD)| (d.map(b), b(*rho), b(r.hi), b(r.lo));
             for &w in &widths {
                 let (mut d, mut rho, mut r) = (vec![[0.0; 3]; n], vec![0.0; n], vec![DD::ZERO; n]);
                 pass_with(w, &c, &g, (&mut d, &mut rho, &mut r));
