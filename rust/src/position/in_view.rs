@@ -102,6 +102,8 @@ pub fn all_in_view_batch(
             |u, e| solved[(u - users.start) * n + a] = e.point().map(|point| Solved { tau: e.tau, point }),
         );
     }
+    // the visible satellites' solves, lines and proper times of one receiver (storage kept across the batch)
+    let (mut used, mut lines, mut taus) = (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
     for (j, u) in users.enumerate() {
         let rx = &sky.receivers[u];
         let row = &solved[j * n..(j + 1) * n];
@@ -110,15 +112,18 @@ pub fn all_in_view_batch(
             .map(|s| s.is_some_and(|s| visible(rx, [s.point[1], s.point[2], s.point[3]], &sky.mask)))
             .collect();
         // a visible satellite was solved (Some)
-        let used: Vec<Solved> = row.iter().zip(&vis).filter_map(|(s, &v)| s.filter(|_| v)).collect();
+        used.clear();
+        used.extend(row.iter().zip(&vis).filter_map(|(s, &v)| s.filter(|_| v)));
         let n_visible = used.len();
         if n_visible < 4 {
             let (status, nan) = (Status::TooFewInView, f64::NAN);
             out.push(InViewFix { visible: vis, n_visible, delta_d_m: nan, delta_t_m: nan, status, gdop: nan });
             continue;
         }
-        let lines: Vec<&dyn WorldLine> = tx_lines.iter().zip(&vis).filter(|(_, &v)| v).map(|(l, _)| *l).collect();
-        let taus: Vec<DD> = used.iter().map(|s| s.tau).collect();
+        lines.clear();
+        lines.extend(tx_lines.iter().zip(&vis).filter(|(_, &v)| v).map(|(l, _)| *l));
+        taus.clear();
+        taus.extend(used.iter().map(|s: &Solved| s.tau));
         let fix = locate_lsq_from(&lines, &taus, &RootRule::Nearest(events[u]));
         let points = used.iter().map(|s| s.point.map(DD::from_f64));
         let gdop = dop_from_events(&events[u], points).map_or(f64::NAN, |d: Dop| d.gdop);
