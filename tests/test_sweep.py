@@ -486,7 +486,7 @@ def test_a_chunk_stored_short_fails_the_read_back_and_leaves_the_map_unmarked(
     real = chunks.write_whole
 
     def short(path, data):
-        real(path, data[:-1] if path.parent.parent.name != MARKERS and "tetra_volume" in str(path) else data)
+        real(path, data[:-1] if "tetra_volume" in str(path) else data)
 
     monkeypatch.setattr(chunks, "write_whole", short)
     if not direct:  # through zarr: its store writes the chunk; cut it short after zarr wrote it
@@ -506,6 +506,34 @@ def test_a_chunk_stored_short_fails_the_read_back_and_leaves_the_map_unmarked(
         store.write_map(spec, arrays)
     assert not (store.path / MARKERS / f"{spec.key()}.json").exists()
     assert not store.is_verified(spec)
+
+
+def test_a_map_of_the_wrong_shape_or_a_codec_that_does_not_round_trip_is_refused_unmarked(
+    tmp_path, serial_store, monkeypatch
+):
+    """Oracle: the store's own shapes and the values themselves. The direct chunk path encodes by casting and
+    reshaping, so a same-size array of another shape is an OutputError naming the map, the variable and both
+    shapes; the first chunk of each array is decoded back, so a codec whose decoding differs is caught too."""
+    from rps_rs import OutputError
+    from rps_rs.sweep.chunks import ChunkFile
+    from rps_rs.sweep.store import prepare_store
+
+    config = parse_config(GRID)
+    ds, _, _ = open_dataset(serial_store)
+    spec = expand(config)[1]
+    arrays = {name: ds.sel(dict(spec.coords))[name].values for name in VARIABLES}
+    store = prepare_store(tmp_path / "shape.zarr", config)
+    bad = dict(arrays, jacobian=arrays["jacobian"].reshape(-1, 4))
+    with pytest.raises(OutputError, match=f"map {spec.label()} jacobian: float64 \\({bad['jacobian'].shape[0]}, 4\\)"):
+        store.write_map(spec, bad)
+    assert not (store.path / MARKERS / f"{spec.key()}.json").exists()
+
+    real = ChunkFile.decode
+    monkeypatch.setattr(ChunkFile, "decode", lambda self, data: real(self, data) + 1)
+    store = prepare_store(tmp_path / "codec.zarr", config)
+    with pytest.raises(OutputError, match="read back differs"):
+        store.write_map(spec, arrays)
+    assert not (store.path / MARKERS / f"{spec.key()}.json").exists()
 
 
 @pytest.mark.parametrize("n_workers", [1, 2, 3, 8, 1000])

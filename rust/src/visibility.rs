@@ -217,9 +217,9 @@ pub fn may_rise_above(rx: &Receiver, s_gcrs: [f64; 3], sin_min: f64) -> bool {
     let d = rx.c2t * Vector3::from(s_gcrs) - rx.itrs;
     let up = rx.enu.row(2);
     let h = up[0] * d[0] + up[1] * d[1] + up[2] * d[2];
-    // below the horizon with a positive minimum: h < 0 <= sin_min |d| (also for an infinite |d|), the
-    // same bool without the norm; a NaN h fails h < 0 and takes the full test
-    if h < 0.0 && sin_min > 0.0 {
+    // below the horizon with a minimum sine in (0, 1]: h < 0 <= sin_min |d| (+inf for an infinite |d|),
+    // the same bool without the norm; a NaN h fails h < 0 and takes the full test
+    if h < 0.0 && sin_min > 0.0 && sin_min <= 1.0 {
         return false;
     }
     #[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN counts as may

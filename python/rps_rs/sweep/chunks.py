@@ -68,6 +68,9 @@ class ChunkFile:
         self._spec = spec
         self._array_bytes = meta.codecs[0].evolve_from_array_spec(spec)
         self._bytes_bytes = [c.evolve_from_array_spec(spec) for c in meta.codecs[1:]]
+        #: Whether a chunk written through this object was decoded back to its values (the store's
+        #: read-back decodes the first one, then compares bytes only).
+        self.round_trip_checked = False
 
     def path(self, chunk: tuple) -> Path:
         """The chunk's file (its key under the array's chunk-key encoding)."""

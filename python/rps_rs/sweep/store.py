@@ -280,6 +280,12 @@ class SweepStore:
             self._arrays()[name][spec.index] = values
             return None
         f = files[name]
+        shape = f.shape[len(spec.index) :]
+        if values.dtype != f.dtype or values.shape != shape:  # encode would cast and reshape silently
+            raise OutputError(
+                f"store {str(self.path)!r}: map {spec.label()} {name}: {values.dtype} {values.shape},"
+                f" the store holds {f.dtype} {shape}"
+            )
         return f.write(self._chunk(f, spec), values)
 
     def _get(self, spec: MapSpec, name: str) -> np.ndarray:
@@ -292,10 +298,18 @@ class SweepStore:
     def _reads_back(self, spec: MapSpec, name: str, values: np.ndarray, data: bytes | None) -> bool:
         """Whether the map's chunk of ``name`` as stored is what was written: its bytes equal to ``data``
         (the encoding :meth:`_put` wrote; the codecs are deterministic and lossless, so equal bytes decode
-        to the values), or, through zarr's item access, its decoded values equal to ``values`` byte for byte."""
+        to the values, which the first chunk of each array a process writes checks by decoding), or,
+        through zarr's item access, its decoded values equal to ``values`` byte for byte."""
         if data is not None:
             f = self._chunk_files()[name]  # type: ignore[index]
-            return f.stored(self._chunk(f, spec)) == data
+            chunk = self._chunk(f, spec)
+            stored = f.stored(chunk)
+            if stored != data:
+                return False
+            if not f.round_trip_checked:  # the codecs' round trip, once per array and process
+                f.round_trip_checked = True
+                return f.decode(stored).reshape(values.shape).tobytes() == values.tobytes()
+            return True
         back = self._get(spec, name)
         return back.dtype == values.dtype and back.shape == values.shape and back.tobytes() == values.tobytes()
 

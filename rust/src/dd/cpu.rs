@@ -3,7 +3,8 @@
 //! (`fma_path.rs`, used by `rk::lincomb` and the world lines) need FMA, the
 //! AVX2 lanes of `simd4.rs` need AVX2 and FMA, the users-in-lanes kernels
 //! of `lanes.rs` AVX-512F and FMA (8 lanes) or AVX2 and FMA (4 lanes),
-//! chosen by `width`. Every copy gives the same bits; only the speed
+//! chosen by `width` (the least squares' centre pass, `position/centre.rs`,
+//! takes 4 AVX2 lanes at either SIMD width). Every copy gives the same bits; only the speed
 //! depends on what is detected here.
 //!
 //! Detection is `std::is_x86_feature_detected!`, which caches its answer

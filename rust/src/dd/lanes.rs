@@ -1,6 +1,7 @@
 //! Double-doubles in SIMD lanes, one independent value per lane: 4 lanes in
 //! AVX2 registers, 8 in AVX-512, for kernels that run the same chain for
-//! several users at once (`position/lanes.rs`).
+//! several users at once (`position/lanes.rs`) or for several satellites
+//! of one solve (`position/centre.rs`).
 //!
 //! Bit-identity with the scalar path is by construction: every lane
 //! performs exactly the IEEE operations of the scalar function it mirrors,

@@ -8,7 +8,7 @@
 //! runs the satellites 4 at a time in AVX2 lanes (with FMA; wherever
 //! `dd::cpu::width` allows lanes at all), each lane the scalar operations
 //! in the scalar order (`dd/lanes.rs`), so the bits are the scalar pass's
-//! on every CPU. A lane whose squared norm is in (0, 1e-270) (where the
+//! on every CPU (a NaN's sign aside, which Rust leaves unspecified). A lane whose squared norm is in (0, 1e-270) (where the
 //! scalar square root rescales) is recomputed by the scalar code. Measured
 //! on the receivers benchmark (BENCHMARKS.md), 4 lanes take ~3% off the
 //! all-in-view cost against the scalar pass, 8 AVX-512 lanes nothing: the
@@ -108,6 +108,8 @@ fn term(c: &Vec4, ga: &Vec4) -> ([f64; 3], f64, DD) {
 /// The double-double pass at a given width (at most the CPU's): AVX2
 /// lanes at either SIMD width (see the module docs).
 fn pass_with(width: Width, c: &Vec4, g: &[Vec4], out: PassOut<'_>) {
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = width;
     #[cfg(target_arch = "x86_64")]
     if width != Width::Scalar {
         // SAFETY: width() reports AVX2 + FMA (with or without AVX-512F) on this CPU
@@ -173,13 +175,10 @@ mod tests {
     use super::*;
     use crate::dd::cpu::{has_avx2_fma, has_avx512f};
 
-    /// Oracle: the scalar `term` per satellite. At every width the CPU
-    /// has, the pass gives its bits for any number of satellites (partial
-    /// groups), GNSS distances, a satellite at the centre itself (norm 0),
-    /// one at ~1e-140 m (the square root's rescaled range), and non-finite
-    /// events.
-    #[test]
-    fn lanes_have_the_scalar_terms_bits() {
+    /// The pass at centre `c` at every width the CPU has against the
+    /// scalar `term` of each satellite: the bits, a NaN as any NaN (Rust
+    /// leaves a NaN's sign and payload unspecified).
+    fn check(c: &Vec4, g: &[Vec4]) {
         let mut widths = vec![Width::Scalar];
         if has_avx2_fma() {
             widths.push(Width::Avx2);
@@ -187,6 +186,24 @@ mod tests {
         if has_avx512f() && has_avx2_fma() {
             widths.push(Width::Avx512);
         }
+        let b = |v: f64| if v.is_nan() { f64::NAN.to_bits() } else { v.to_bits() };
+        let key = |(d, rho, r): &([f64; 3], f64, DD)| (d.map(b), b(*rho), b(r.hi), b(r.lo));
+        let n = g.len();
+        let want: Vec<_> = g.iter().map(|ga| term(c, ga)).collect();
+        for &w in &widths {
+            let (mut d, mut rho, mut r) = (vec![[0.0; 3]; n], vec![0.0; n], vec![DD::ZERO; n]);
+            pass_with(w, c, g, (&mut d, &mut rho, &mut r));
+            for a in 0..n {
+                assert_eq!(key(&(d[a], rho[a], r[a])), key(&want[a]), "{w:?} n {n} satellite {a}");
+            }
+        }
+    }
+
+    /// Oracle: the scalar `term` per satellite (`check`), for any number of
+    /// satellites (partial groups), GNSS distances, a satellite at the
+    /// centre itself (norm 0) and non-finite events.
+    #[test]
+    fn lanes_have_the_scalar_terms_bits() {
         let mut s = 0.427_f64;
         let mut next = move || {
             s = (s * 3.7 + 0.123).fract();
@@ -203,21 +220,35 @@ mod tests {
                 .collect();
             if n >= 9 {
                 g[2] = c;
-                g[5] = [c[0] - 1.0, c[1] + 1e-140, c[2], c[3]];
                 g[7][3] = DD::NAN;
                 g[8][0] = DD::from_f64(f64::INFINITY);
             }
-            let want: Vec<_> = g.iter().map(|ga| term(&c, ga)).collect();
-            // the bits, a NaN as any NaN (Rust leaves a NaN's sign and payload unspecified)
-            let b = |v: f64| if v.is_nan() { f64::NAN.to_bits() } else { v.to_bits() };
-            let key = |(d, rho, r): &([f64; 3], f64, DD)| (d.map(b), b(*rho), b(r.hi), b(r.lo));
-            for &w in &widths {
-                let (mut d, mut rho, mut r) = (vec![[0.0; 3]; n], vec![0.0; n], vec![DD::ZERO; n]);
-                pass_with(w, &c, &g, (&mut d, &mut rho, &mut r));
-                for a in 0..n {
-                    assert_eq!(key(&(d[a], rho[a], r[a])), key(&want[a]), "{w:?} n {n} satellite {a}");
-                }
-            }
+            check(&c, &g);
         }
+    }
+
+    /// Oracle: as above (`check`), for satellites whose squared distance
+    /// from the centre is in (0, 1e-270), which the lanes' square root marks
+    /// for the scalar code (its rescaled range), beside ordinary ones in
+    /// the same groups. The centre has zero low parts, so the offsets are exact.
+    #[test]
+    fn lanes_leave_the_tiny_norms_to_the_scalar_code() {
+        let c: Vec4 = [DD::from_f64(6.8e13), DD::from_f64(2e6), DD::from_f64(-4e6), DD::from_f64(1e6)];
+        let far = |k: f64| [c[0] - 7e7, c[1] + 2e7 * k, c[2] - 1e7, c[3] + 1.5e7 / k];
+        let tiny = [
+            [c[0] - 1.0, c[1] + 1e-140, c[2], c[3]],
+            [c[0] - 1.0, c[1], c[2] + 3e-150, c[3] - 2e-150],
+            [c[0] - 1.0, c[1], c[2], c[3] + 1e-151],
+            // found by search: here the unscaled square root's last bit differs from the scalar code's
+            [c[0] - 1.0, c[1], c[2] + 3.425075333549742e-154, c[3] + 3.425075333549742e-154 / 3.0],
+        ];
+        for ga in &tiny {
+            let v = sub(&c, ga);
+            let sq = crate::spacetime::dot3(&v, &v);
+            assert!(sq.hi > 0.0 && sq.hi < 1e-270, "{sq:?} is not in the rescaled range");
+        }
+        let g = vec![far(1.0), tiny[0], far(2.0), tiny[1], far(3.0), tiny[2], far(0.5), tiny[3], far(4.0)];
+        check(&c, &g);
+        check(&c, &tiny);
     }
 }
