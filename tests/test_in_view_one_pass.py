@@ -66,23 +66,18 @@ def test_one_pass_equals_the_step_by_step_pipeline(scene, case, mask_deg, screen
 @pytest.mark.parametrize("chunk, threads", [(1, 1), (7, 2), (64, None)])
 def test_one_pass_is_independent_of_chunk_and_threads(scene, chunk, threads):
     rx, lines = scene[0], scene[1]["all"]
-    base = position_in_view(
-        rx.events_dd,
-        lines,
-        select="all-in-view",
-        visible_of=VisibleFrom(rx, 10.0),
-        candidates_of=elevation_screen(rx, 10.0),
-    )
-    other = position_in_view(
-        rx.events_dd,
-        lines,
-        select="all-in-view",
-        visible_of=VisibleFrom(rx, 10.0),
-        candidates_of=elevation_screen(rx, 10.0),
-        chunk=chunk,
-        threads=threads,
-    )
-    _same(base, other)
+
+    def one_pass(**execution):
+        return position_in_view(
+            rx.events_dd,
+            lines,
+            select="all-in-view",
+            visible_of=VisibleFrom(rx, 10.0),
+            candidates_of=elevation_screen(rx, 10.0),
+            **execution,
+        )
+
+    _same(one_pass(), one_pass(chunk=chunk, threads=threads))
 
 
 def test_too_few_in_view_is_a_status_with_nan(scene):

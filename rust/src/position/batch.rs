@@ -134,7 +134,13 @@ pub fn u_error_from(event: &Vec4, ems: &[Emission; 4], fix: impl FnOnce(&[DD; 4]
     // J from the last XT iterate carried to tau (see Emission::last)
     let geo = geometry(event, &[ems[0].last(), ems[1].last(), ems[2].last(), ems[3].last()]);
     let fix = fix(&tau);
-    let d = sub(&fix.event, event);
-    let delta_d = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
-    UError { tau, fix, delta_d, delta_t: d[0], jacobian_xt: geo.jacobian, vt_xt: geo.vt, status: fix.status }
+    let (delta_d, delta_t) = delta(&fix.event, event);
+    UError { tau, fix, delta_d, delta_t, jacobian_xt: geo.jacobian, vt_xt: geo.vt, status: fix.status }
+}
+
+/// The U-error of a located event x' against the true x: (Delta_d, Delta_t)
+/// = (|x'_vec - x_vec|, t' - t) in double-double, metres.
+pub fn delta(located: &Vec4, truth: &Vec4) -> (DD, DD) {
+    let d = sub(located, truth);
+    ((d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt(), d[0])
 }

@@ -16,6 +16,7 @@
 //! bit for bit the pipeline's (tested from Python), for any batch, chunk
 //! and thread count.
 
+use super::batch::delta;
 use super::dop::{dop_from_events, Dop};
 use super::lanes::{emission_times_of, GROUP};
 use super::least_squares::locate_lsq_from;
@@ -102,8 +103,9 @@ pub fn all_in_view_batch(
             |u, e| solved[(u - users.start) * n + a] = e.point().map(|point| Solved { tau: e.tau, point }),
         );
     }
-    // the visible satellites' solves, lines and proper times of one receiver (storage kept across the batch)
-    let (mut used, mut lines, mut taus) = (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
+    // the visible satellites' lines, proper times and float64 points of one receiver (storage kept
+    // across the batch)
+    let (mut lines, mut taus, mut points) = (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
     for (j, u) in users.enumerate() {
         let rx = &sky.receivers[u];
         let row = &solved[j * n..(j + 1) * n];
@@ -111,31 +113,34 @@ pub fn all_in_view_batch(
             .iter()
             .map(|s| s.is_some_and(|s| visible(rx, [s.point[1], s.point[2], s.point[3]], &sky.mask)))
             .collect();
+        lines.clear();
+        taus.clear();
+        points.clear();
         // a visible satellite was solved (Some)
-        used.clear();
-        used.extend(row.iter().zip(&vis).filter_map(|(s, &v)| s.filter(|_| v)));
-        let n_visible = used.len();
+        for ((s, &v), l) in row.iter().zip(&vis).zip(tx_lines) {
+            if let Some(s) = s.filter(|_| v) {
+                lines.push(*l);
+                taus.push(s.tau);
+                points.push(s.point);
+            }
+        }
+        let n_visible = lines.len();
         if n_visible < 4 {
             let (status, nan) = (Status::TooFewInView, f64::NAN);
             out.push(InViewFix { visible: vis, n_visible, delta_d_m: nan, delta_t_m: nan, status, gdop: nan });
             continue;
         }
-        lines.clear();
-        lines.extend(tx_lines.iter().zip(&vis).filter(|(_, &v)| v).map(|(l, _)| *l));
-        taus.clear();
-        taus.extend(used.iter().map(|s: &Solved| s.tau));
         let fix = locate_lsq_from(&lines, &taus, &RootRule::Nearest(events[u]));
-        let points = used.iter().map(|s| s.point.map(DD::from_f64));
-        let gdop = dop_from_events(&events[u], points).map_or(f64::NAN, |d: Dop| d.gdop);
+        let g = points.iter().map(|p| p.map(DD::from_f64));
+        let gdop = dop_from_events(&events[u], g).map_or(f64::NAN, |d: Dop| d.gdop);
         let (delta_d_m, delta_t_m) = offsets(&fix.event, &events[u]);
         out.push(InViewFix { visible: vis, n_visible, delta_d_m, delta_t_m, status: fix.status, gdop });
     }
 }
 
-/// (|x' - x|, t' - t) in metres: the differences, their squares, sum and
-/// square root in double-double, each rounded to float64 at the end.
+/// (|x' - x|, t' - t) in metres: `batch::delta` in double-double, each
+/// rounded to float64 at the end.
 pub fn offsets(located: &Vec4, truth: &Vec4) -> (f64, f64) {
-    let d: [DD; 4] = std::array::from_fn(|k| located[k] - truth[k]);
-    let dist = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
-    (dist.hi + dist.lo, d[0].hi + d[0].lo)
+    let (dist, dt) = delta(located, truth);
+    (dist.hi + dist.lo, dt.hi + dt.lo)
 }

@@ -60,7 +60,7 @@
 //!   confirmation. This is the "rigorous-ish" margin: not a proof, checked
 //!   against the exhaustive search in the tests.
 
-use super::batch::{fix_on, Lines};
+use super::batch::{delta, fix_on, Lines};
 use super::dop::dop;
 use super::jacobian::geometry;
 use super::shapiro::ShapiroLight;
@@ -364,11 +364,6 @@ fn screen(rule: Rule, s: [&Sat; 4]) -> (f64, f64) {
         }
         Rule::MinDd => dd_screen(s, dn),
     }
-}
-
-fn delta(fix_event: &Vec4, event: &Vec4) -> (DD, DD) {
-    let d = sub(fix_event, event);
-    ((d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt(), d[0])
 }
 
 /// The double-double score of one tuple (None: not eligible).
