@@ -176,7 +176,7 @@ where
             widths,
         })
         .collect();
-    parts.into_par_iter().enumerate().for_each(|(k, mut rows)| {
+    let task = |(k, mut rows): (usize, Rows<'_>)| {
         let start = k * chunk;
         let len = chunk.min(n - start);
         let mut out = Vec::with_capacity(batch.min(len));
@@ -189,7 +189,15 @@ where
                 write(r, &mut rows, j);
             }
         }
-    });
+    };
+    if rayon::current_num_threads() == 1 {
+        // one thread: the tasks on the calling thread, in order; handing each batch
+        // to the pool's thread and back costs a wake-up and, on a busy machine,
+        // a move to the other core with cold caches (same tasks, same bits)
+        parts.into_iter().enumerate().for_each(task);
+    } else {
+        parts.into_par_iter().enumerate().for_each(task);
+    }
     Ok(())
 }
 
