@@ -5,8 +5,9 @@ pickled and read back: nominal circles (preset numbers and named
 constellations), perturbed geodesics of the paper metric (bodies shared by the
 set), Encke trajectories (nominal circle plus integrated deviation), and of
 the GCRS metric with tidal planets; X, U and status of ``evaluate`` and the U-errors
-of users must have the same bits. Malformed states are refused with a
-ValueError, never a crash.
+of users must have the same bits. With their lookup tables built
+(``build_tables``) a set ships them, as the bytes a fresh build gives.
+Malformed states are refused with a ValueError, never a crash.
 """
 
 from __future__ import annotations
@@ -66,3 +67,31 @@ def test_a_truncated_or_altered_state_is_refused():
             WorldLines._from_state(labels, bad)
     with pytest.raises(ValueError, match="holds 1 lines but 2 labels"):
         WorldLines._from_state([*labels, "x"], state)
+
+
+@pytest.mark.parametrize("name, lines", list(lines_of_every_kind()), ids=lambda x: x if isinstance(x, str) else "")
+def test_built_tables_ship_as_the_bytes_a_fresh_build_gives(name, lines):
+    # oracle: the tables built afresh in the reading process (build_tables on a set read back without them)
+    lines = pickle.loads(pickle.dumps(lines))  # a copy whose tables no evaluation has built yet
+    bare = pickle.dumps(lines)
+    lines.build_tables()
+    full = pickle.dumps(lines)
+    assert (len(full) > len(bare)) == ("perturbed" in name), name  # analytic lines have no tables
+    fresh = pickle.loads(bare)
+    fresh.build_tables()
+    assert pickle.dumps(fresh) == full, name
+    shipped = pickle.loads(full)
+    assert pickle.dumps(shipped) == full, name  # read back with its tables, not rebuilt
+    for i in range(len(lines)):
+        assert same_bits(shipped.evaluate(i, TAU), lines.evaluate(i, TAU)), (name, i)
+
+
+def test_u_errors_with_shipped_tables_have_the_bits_of_tables_built_on_first_use():
+    nominal = WorldLines.nominal("galileo", [2, 5, 20, 23])
+    perturbed = integrate_orbits([2, 5, 20, 23], case="all").worldlines()
+    users = healpix_users(4, 15_000_000.0, 19.0).events_dd
+    on_first_use = u_errors(users, nominal, pickle.loads(pickle.dumps(perturbed)))
+    perturbed.build_tables()
+    shipped = u_errors(users, nominal, pickle.loads(pickle.dumps(perturbed)))
+    for k in ("delta_d_m", "delta_t_m", "jacobian", "tetra_volume", "status"):
+        assert getattr(on_first_use, k).tobytes() == getattr(shipped, k).tobytes(), k

@@ -145,8 +145,14 @@ def _plan(config: SweepConfig, spec: MapSpec):
 
 
 def worldlines_of(plan):
-    """The world lines of a map's plan, integrated now (a Dask task; its result is shared by the maps)."""
-    return plan.worldlines()
+    """The world lines of a map's plan, integrated now (a Dask task; its result is shared by the maps).
+
+    Their lookup tables are built here too, so that the pickled result carries them and a worker that
+    receives it does not build them again for its first map of this key (~20 ms for four satellites).
+    """
+    lines = plan.worldlines()
+    lines.perturbed.build_tables()
+    return lines
 
 
 def _worldlines(plan):

@@ -6,7 +6,7 @@
 use crate::constants::{deg, R_EARTH_M};
 use crate::dd::DD;
 use crate::worldline::nominal::{CircularOrbit, Constellation, NominalWorldLine};
-use crate::worldline::{state, EvalError, WorldLine};
+use crate::worldline::{state, EvalError, Stored, WorldLine};
 use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
@@ -286,6 +286,23 @@ impl WorldLines {
             )));
         }
         Ok(WorldLines::from_lines(lines, labels))
+    }
+
+    /// Builds the lookup tables of every perturbed line now (XT's float64
+    /// first guesses and TX's positions, otherwise built on first use), so
+    /// that pickling ships them and a process reading the set back does not
+    /// build them again (~5 ms per Galileo line over two periods). The
+    /// values are those a first use would build; a no-op for tables already
+    /// built and for analytic lines. Returns None.
+    fn build_tables(&self, py: Python<'_>) {
+        py.allow_threads(|| {
+            use rayon::prelude::*;
+            self.lines.par_iter().for_each(|line| {
+                if let Some(Stored::Perturbed(p)) = line.stored() {
+                    p.build_tables();
+                }
+            })
+        })
     }
 
     fn __len__(&self) -> usize {

@@ -47,6 +47,18 @@ impl GuessTable {
         Some(GuessTable { tau0: a, h, span_end: b, nodes })
     }
 
+    /// (first node's tau, spacing, span end, nodes): what `from_parts` takes back.
+    pub(crate) fn parts(&self) -> (f64, f64, f64, &[[f64; 8]]) {
+        (self.tau0, self.h, self.span_end, &self.nodes)
+    }
+
+    /// A table `parts` gave; None unless the times are finite, the spacing
+    /// positive and there are at least two nodes.
+    pub(crate) fn from_parts(tau0: f64, h: f64, span_end: f64, nodes: Vec<[f64; 8]>) -> Option<GuessTable> {
+        (tau0.is_finite() && span_end.is_finite() && h.is_finite() && h > 0.0 && nodes.len() >= 2)
+            .then_some(GuessTable { tau0, h, span_end, nodes })
+    }
+
     /// X and U at tau in float64; OutsideSpan beyond the sampled span.
     pub fn eval(&self, tau: f64) -> Result<([f64; 4], [f64; 4]), EvalError> {
         if !tau.is_finite() {

@@ -167,6 +167,35 @@ impl PerturbedWorldLine {
         PerturbedWorldLine { traj, bodies, guess: OnceLock::new(), positions: OnceLock::new() }
     }
 
+    /// The line with its tables as `tables` gave them (None: built on first use).
+    pub(crate) fn with_tables(
+        traj: Trajectory,
+        bodies: Arc<BodiesSolution>,
+        guess: Option<Option<GuessTable>>,
+        positions: Option<Option<SatPositions>>,
+    ) -> PerturbedWorldLine {
+        let line = PerturbedWorldLine::new(traj, bodies);
+        if let Some(g) = guess {
+            let _ = line.guess.set(g);
+        }
+        if let Some(p) = positions {
+            let _ = line.positions.set(p);
+        }
+        line
+    }
+
+    /// The tables built so far (None: not yet), for `state`.
+    pub(crate) fn tables(&self) -> (Option<&Option<GuessTable>>, Option<&Option<SatPositions>>) {
+        (self.guess.get(), self.positions.get())
+    }
+
+    /// Builds both tables now (each at most once; the same values as on
+    /// first use), so that pickling ships them.
+    pub fn build_tables(&self) {
+        self.guess();
+        self.positions();
+    }
+
     /// The float64 guess table (XT's opening), built on first use.
     fn guess(&self) -> Option<&GuessTable> {
         self.guess

@@ -26,6 +26,8 @@ use crate::rk::step_containing;
 use crate::rk::Solution;
 
 const N: usize = 10;
+/// Coefficient rows per step (what a stored table holds).
+pub(crate) const ROWS_PER_STEP: usize = N;
 const COMPONENTS: usize = 4;
 /// One coefficient row: the (t, x, y, z) components of one divided difference.
 type Row = [DD; COMPONENTS];
@@ -128,6 +130,23 @@ impl SatPositions {
             coef.extend_from_slice(&a);
         }
         Some(SatPositions { times, geocentric, nodes: th, coef })
+    }
+
+    /// (step times, geocentric flags, coefficient rows): what `from_parts` takes back.
+    pub(crate) fn parts(&self) -> (&[DD], &[bool], &[Row]) {
+        (&self.times, &self.geocentric, &self.coef)
+    }
+
+    /// A table `parts` gave; None unless there is a flag per step and
+    /// `N` rows per step.
+    pub(crate) fn from_parts(times: Vec<DD>, geocentric: Vec<bool>, coef: Vec<Row>) -> Option<SatPositions> {
+        let steps = times.len().checked_sub(1)?;
+        (steps >= 1 && geocentric.len() == steps && coef.len() == steps * N).then(|| SatPositions {
+            times,
+            geocentric,
+            nodes: nodes(),
+            coef,
+        })
     }
 
     /// `eval` by the plain (no FMA, no AVX2) copy, for the tests' comparison.

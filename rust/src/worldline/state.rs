@@ -6,14 +6,21 @@
 //! `MAGIC, n_bodies_sets, n_lines`, then each bodies set (`n_bodies`, body
 //! codes, `t_end`, `has_solution`, [solution]), then each line (`0` and the
 //! circular orbit's radius, theta, psi, a0, prograde; or `1`, the index of its
-//! bodies set, and its solution; or `2` for an Encke trajectory, the index of
-//! its bodies set, its nominal orbit as for `0`, and the deviation's mixed
-//! solution). A solution is `dim, dense, steps, rejected, rhs_evals,
-//! n_times`, then the times, the states and the coefficients; a mixed
-//! solution is `steps, rejected, rhs_evals, n_times`, then the times, the 8
-//! double-double components of each state and the float64 coefficients.
-//! Reading rebuilds exactly the values written (the lazily built tables are
-//! derived again from them), so a line read back evaluates bit for bit like
+//! bodies set, its solution and its tables; or `2` for an Encke trajectory,
+//! the index of its bodies set, its nominal orbit as for `0`, the deviation's
+//! mixed solution and its tables). A solution is `dim, dense, steps,
+//! rejected, rhs_evals, n_times`, then the times, the states and the
+//! coefficients; a mixed solution is `steps, rejected, rhs_evals, n_times`,
+//! then the times, the 8 double-double components of each state and the
+//! float64 coefficients. The tables are the two a perturbed line builds on
+//! first use (XT's float64 guesses, TX's positions), each `0` (not built
+//! yet), `1` (built, none: sampling failed) or `2` and the table: the guess
+//! table's first node, spacing, span end, `n_nodes` and the nodes' 8 words;
+//! the positions table's `n_times`, the times, the coefficient rows (4 DD
+//! each) and a geocentric flag per step. Shipping built tables spares the
+//! reading process building them again (a table is a function of the
+//! solution alone: the values are those it would build). Reading rebuilds
+//! exactly the values written, so a line read back evaluates bit for bit like
 //! the original. Malformed input is an error, never a panic.
 
 use crate::dd::DD;
@@ -22,13 +29,17 @@ use crate::rk::mixed::MixedSolution;
 use crate::rk::verner98_tableau::DEGREE;
 use crate::rk::{RkStats, Solution};
 use crate::worldline::encke::EnckeTrajectory;
+use crate::worldline::guess_table::GuessTable;
 use crate::worldline::nominal::{CircularOrbit, NominalWorldLine};
 use crate::worldline::perturbed::{PerturbedWorldLine, Trajectory};
+use crate::worldline::positions_table::{SatPositions, ROWS_PER_STEP};
 use crate::worldline::{Stored, WorldLine};
 use std::sync::Arc;
 
-/// First word of every state (format 1).
-const MAGIC: f64 = 7_021_931.0;
+/// First word of every state (format 2, with the tables; format 1,
+/// 7_021_931, had none and is not read: states travel only between
+/// processes of one installation).
+const MAGIC: f64 = 7_021_932.0;
 /// Largest work counter read back (2^53: every such integer is exact in float64).
 const COUNT_MAX: usize = 1 << 53;
 
@@ -69,6 +80,34 @@ fn push_orbit(out: &mut Vec<f64>, o: &CircularOrbit) {
         push_dd(out, d);
     }
     out.push(o.prograde as u8 as f64);
+}
+
+/// A table's flag: 0 not built, 1 built but none, 2 built (the table follows).
+fn table_flag<T>(t: Option<&Option<T>>) -> f64 {
+    match t {
+        None => 0.0,
+        Some(None) => 1.0,
+        Some(Some(_)) => 2.0,
+    }
+}
+
+fn push_tables(out: &mut Vec<f64>, p: &PerturbedWorldLine) {
+    let (guess, positions) = p.tables();
+    out.push(table_flag(guess));
+    if let Some(Some(g)) = guess {
+        let (tau0, h, span_end, nodes) = g.parts();
+        out.extend([tau0, h, span_end, nodes.len() as f64]);
+        out.extend(nodes.iter().flatten());
+    }
+    out.push(table_flag(positions));
+    if let Some(Some(t)) = positions {
+        let (times, geocentric, coef) = t.parts();
+        out.push(times.len() as f64);
+        for d in times.iter().chain(coef.iter().flatten()) {
+            push_dd(out, *d);
+        }
+        out.extend(geocentric.iter().map(|&g| g as u8 as f64));
+    }
 }
 
 /// The bodies in their code order (a body's code is its index).
@@ -120,6 +159,7 @@ pub fn encode(lines: &[Arc<dyn WorldLine>]) -> Result<Vec<f64>, String> {
                     out.push(1.0);
                     out.push(set as f64);
                     push_solution(&mut out, sat);
+                    push_tables(&mut out, p);
                 }
                 Trajectory::Encke(e) => {
                     let (nominal, dev) = e.parts();
@@ -127,6 +167,7 @@ pub fn encode(lines: &[Arc<dyn WorldLine>]) -> Result<Vec<f64>, String> {
                     out.push(set as f64);
                     push_orbit(&mut out, &nominal.orbit);
                     push_mixed(&mut out, dev);
+                    push_tables(&mut out, p);
                 }
             },
         }
@@ -198,6 +239,48 @@ impl Reader<'_> {
             .ok_or_else(|| "world-line state holds an inconsistent Encke deviation".to_string())
     }
 
+    /// `n` plain words.
+    fn words_n(&mut self, n: usize) -> Result<&[f64], String> {
+        if n > self.words.len() - self.at {
+            return Err("world-line state ends early".to_string());
+        }
+        self.at += n;
+        Ok(&self.words[self.at - n..self.at])
+    }
+
+    /// A table's flag, then the table if it was built (`push_tables`).
+    fn table<T>(&mut self, read: impl FnOnce(&mut Self) -> Result<T, String>) -> Result<Option<Option<T>>, String> {
+        Ok(match self.count(3)? {
+            0 => None,
+            1 => Some(None),
+            _ => Some(Some(read(self)?)),
+        })
+    }
+
+    fn guess_table(&mut self) -> Result<GuessTable, String> {
+        let (tau0, h, span_end) = (self.word()?, self.word()?, self.word()?);
+        let n = self.count(self.words.len() + 1)?;
+        let flat = self.words_n(n.saturating_mul(8))?;
+        let nodes = flat.chunks_exact(8).map(|c| std::array::from_fn(|k| c[k])).collect();
+        GuessTable::from_parts(tau0, h, span_end, nodes)
+            .ok_or_else(|| "world-line state holds an inconsistent guess table".to_string())
+    }
+
+    fn positions_table(&mut self) -> Result<SatPositions, String> {
+        let n_times = self.count(self.words.len() + 1)?;
+        let times = self.dds(n_times)?;
+        let steps = n_times.saturating_sub(1);
+        let flat = self.dds(steps.saturating_mul(ROWS_PER_STEP * 4))?;
+        let coef = flat.chunks_exact(4).map(|c| std::array::from_fn(|k| c[k])).collect();
+        let flags = self.words_n(steps)?;
+        if flags.iter().any(|&w| w != 0.0 && w != 1.0) {
+            return Err("world-line state holds a geocentric flag that is neither 0 nor 1".to_string());
+        }
+        let geocentric = flags.iter().map(|&w| w == 1.0).collect();
+        SatPositions::from_parts(times, geocentric, coef)
+            .ok_or_else(|| "world-line state holds an inconsistent positions table".to_string())
+    }
+
     fn solution(&mut self) -> Result<Solution, String> {
         let dim = self.count(64)?;
         let dense = self.count(2)? == 1;
@@ -247,7 +330,9 @@ pub fn decode(words: &[f64]) -> Result<Vec<Arc<dyn WorldLine>>, String> {
             let nominal = NominalWorldLine::new(r.orbit()?);
             Trajectory::Encke(Box::new(EnckeTrajectory::from_parts(nominal, r.mixed()?)))
         };
-        lines.push(Arc::new(PerturbedWorldLine::new(traj, set)));
+        let guess = r.table(Reader::guess_table)?;
+        let positions = r.table(Reader::positions_table)?;
+        lines.push(Arc::new(PerturbedWorldLine::with_tables(traj, set, guess, positions)));
     }
     if r.at != words.len() {
         return Err(format!("world-line state has {} words past its end", words.len() - r.at));
@@ -279,11 +364,9 @@ mod tests {
         }
     }
 
-    /// Oracle: the original lines themselves (an Encke and a direct
-    /// satellite sharing the Moon and Sun, and a line against Venus): read
-    /// back, every event and raw state is the same bit for bit.
-    #[test]
-    fn encke_and_direct_lines_read_back_evaluate_bit_for_bit() {
+    /// An Encke and a direct satellite sharing the Moon and Sun, and a line
+    /// against Venus in the GCRS metric (their tables not built yet).
+    fn integrated_lines() -> [Arc<dyn WorldLine>; 3] {
         use crate::dynamics::bodies::state_from_si;
         use crate::dynamics::geodesic::Case;
         use crate::dynamics::Metric;
@@ -300,11 +383,30 @@ mod tests {
         let run = |b: &Arc<BodiesSolution>, metric, integ| -> Arc<dyn WorldLine> {
             integrate_satellite(b.clone(), metric, integ, case, &orbit, 0.3, 1e-16).expect("orbit").line
         };
-        let lines = [
+        [
             run(&bodies, Metric::Paper, Integrator::Encke),
             run(&bodies, Metric::Paper, Integrator::Direct),
             run(&planets, Metric::Gcrs { zonal: 2 }, Integrator::Direct),
-        ];
+        ]
+    }
+
+    fn build_tables(lines: &[Arc<dyn WorldLine>]) {
+        for line in lines {
+            if let Some(Stored::Perturbed(p)) = line.stored() {
+                p.build_tables();
+            }
+        }
+    }
+
+    fn bits(words: &[f64]) -> Vec<u64> {
+        words.iter().map(|w| w.to_bits()).collect()
+    }
+
+    /// Oracle: the original lines themselves: read back, every event and
+    /// raw state is the same bit for bit.
+    #[test]
+    fn encke_and_direct_lines_read_back_evaluate_bit_for_bit() {
+        let lines = integrated_lines();
         let words = encode(&lines).expect("integrated lines have a stored form");
         let back = decode(&words).expect("encode's words read back");
         assert_eq!(back.len(), lines.len());
@@ -322,6 +424,38 @@ mod tests {
         for cut in [words.len() / 2, words.len() - 1] {
             assert!(decode(&words[..cut]).is_err(), "cut at {cut}");
         }
+    }
+
+    /// Oracle: the tables built afresh from the read-back solutions. Lines
+    /// whose tables were built ship them, as the very words a fresh build
+    /// gives; a state written before any table was built reads back without
+    /// them; a bad table flag or a cut table is an error.
+    #[test]
+    fn built_tables_ship_with_the_words_a_fresh_build_gives() {
+        let lines = integrated_lines();
+        let bare = encode(&lines).expect("stored form");
+        build_tables(&lines);
+        let full = encode(&lines).expect("stored form");
+        assert!(full.len() > bare.len() + 1000, "{} words without tables, {} with", bare.len(), full.len());
+        let fresh = decode(&bare).expect("read back");
+        assert_eq!(bits(&encode(&fresh).expect("stored form")), bits(&bare), "no table built on reading");
+        build_tables(&fresh);
+        assert_eq!(bits(&encode(&fresh).expect("stored form")), bits(&full), "a fresh build gives the shipped tables");
+        let shipped = decode(&full).expect("read back");
+        assert_eq!(bits(&encode(&shipped).expect("stored form")), bits(&full), "the tables arrive built");
+        for (a, b) in lines.iter().zip(&shipped) {
+            let tau = a.span().1 * 0.61;
+            let same = |p: &[DD], q: &[DD]| p.iter().zip(q).all(|(x, y)| x.hi == y.hi && x.lo == y.lo);
+            assert!(same(&a.position(tau).expect("inside"), &b.position(tau).expect("inside")));
+            assert_eq!(a.event_f64(tau.hi).expect("inside"), b.event_f64(tau.hi).expect("inside"));
+        }
+        for cut in [full.len() - 1, full.len() - 200, bare.len() + 5] {
+            assert!(decode(&full[..cut]).is_err(), "cut at {cut}");
+        }
+        // the last line's geocentric flags end the state: one of them 0.5
+        let mut bad_flag = full.clone();
+        *bad_flag.last_mut().unwrap() = 0.5;
+        assert!(decode(&bad_flag).is_err());
     }
 
     #[test]
