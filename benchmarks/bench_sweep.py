@@ -18,7 +18,9 @@ Grid: 2 epochs x 6 user times (1..6 h) x 2 radii (15 000, 26 000 km) x 2 cases
   commands run one after the other in this process (``rps_rs.cli.app.main``;
   each also writes its FITS file, PNG image and summary);
 
-each into a fresh store, alternated, best of ``--repeats``.
+each into a fresh store, alternated, best of ``--repeats``. Every timed run
+integrates its world lines, as a first run does (:func:`forget_world_lines`
+before each: the warm-up runs are for imports and the ephemeris file).
 
 Overhead per map: the share of the workers' time that is not computing,
 
@@ -65,7 +67,7 @@ from pathlib import Path
 from rps_rs.cli.app import main as rps_main
 from rps_rs.sweep.config import parse_config
 from rps_rs.sweep.grid import expand
-from rps_rs.sweep.runner import run_sweep
+from rps_rs.sweep.runner import local_cluster, run_sweep
 
 try:  # as part of the package (python -m benchmarks) or as a script
     from .timing import cpu_model
@@ -73,6 +75,7 @@ except ImportError:
     from timing import cpu_model  # type: ignore[no-redef]
 
 WORKERS = 2
+_ENVIRON = dict(os.environ)  # this process's environment before a LocalCluster's nannies add to it
 
 
 def grid(quick: bool) -> dict:
@@ -109,10 +112,25 @@ def _task_times(client, since: float) -> tuple[float, float, float]:
     return lines_s, busy_s, gaps
 
 
+def forget_world_lines() -> None:
+    """Drop this process's integrated world lines (the map pipeline's and the sweep's caches).
+
+    Every timed run, ours and the peers', integrates its world lines as a first run does: a warm-up run
+    (imports, the ephemeris file) would otherwise leave them cached in the serial process, and in a
+    worker only for the keys Dask happens to give it again."""
+    from rps_rs.sweep import worker
+    from rps_rs.worldlines.pair import worldline_pair
+
+    worldline_pair.cache_clear()
+    worker._LINES.clear()
+
+
 def serial_s(quick: bool, work: Path) -> float:
-    """Wall seconds of one serial sweep into a fresh store in ``work``, after a warm-up run (imports, caches)."""
+    """Wall seconds of one serial sweep into a fresh store in ``work``, after a warm-up run (imports, caches;
+    the world lines then forgotten)."""
     config = parse_config(grid(quick))
     run_sweep(config, work / "warm-serial.zarr", workers=0)
+    forget_world_lines()
     t = time.perf_counter()
     run_sweep(config, work / "serial.zarr", workers=0)
     return time.perf_counter() - t
@@ -122,7 +140,7 @@ def serial_one_thread_s(quick: bool) -> float:
     """:func:`serial_s` in a subprocess whose Rust thread pool has 1 thread (RAYON_NUM_THREADS=1)."""
     with tempfile.TemporaryDirectory(prefix="bench-sweep-1t-") as work:
         argv = [sys.executable, os.path.abspath(__file__), "--serial-child", work, *(["--quick"] if quick else [])]
-        env = {**os.environ, "RAYON_NUM_THREADS": "1"}
+        env = {**_ENVIRON, "RAYON_NUM_THREADS": "1"}  # not the variables Dask's nannies put in os.environ
         out = subprocess.run(argv, capture_output=True, text=True, env=env, check=True).stdout
     child = json.loads(out.strip().splitlines()[-1])
     assert child["rayon_threads"] == 1, child
@@ -131,18 +149,12 @@ def serial_one_thread_s(quick: bool) -> float:
 
 def measure(quick: bool = False, repeats: int = 2) -> dict:
     """Best wall times of ours and the peer, the overhead share and the cluster's start-up, s."""
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     config = parse_config(grid(quick))
     t0 = time.perf_counter()
-    cluster = LocalCluster(
-        n_workers=WORKERS,
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address=None,
-        silence_logs=logging.CRITICAL,
-        env={"RAYON_NUM_THREADS": "1"},
-    )
+    # started as `rps-rs sweep` starts it, 1 Rust thread per worker
+    cluster = local_cluster(WORKERS, dashboard=False, silence_logs=logging.CRITICAL, rust_threads=1)
     startup_s = time.perf_counter() - t0
     client = Client(cluster)
     client.get_task_stream(start=0)  # starts the task-stream recording
@@ -153,6 +165,7 @@ def measure(quick: bool = False, repeats: int = 2) -> dict:
         run_sweep(config, work / "warm.zarr", scheduler=cluster.scheduler_address)  # imports, caches: not timed
         run_sweep(config, work / "warm-serial.zarr", workers=0)
         for r in range(repeats):
+            client.run(forget_world_lines)
             since = time.time()
             t = time.perf_counter()
             run = run_sweep(config, work / f"ours-{r}.zarr", scheduler=cluster.scheduler_address)
@@ -165,9 +178,11 @@ def measure(quick: bool = False, repeats: int = 2) -> dict:
                 overhead = (WORKERS * ours - compute) / compute
                 write_share = run.write_s / compute
                 steady = (busy_s + gaps - compute) / compute
+            forget_world_lines()
             t = time.perf_counter()
             run_sweep(config, work / f"peer-{r}.zarr", workers=0)
             best["peer"] = min(best["peer"], time.perf_counter() - t)
+            forget_world_lines()
             t = time.perf_counter()
             with contextlib.redirect_stdout(io.StringIO()):  # one line per map otherwise
                 for spec in expand(config):

@@ -635,3 +635,15 @@ def test_two_sweeps_of_one_config_on_one_scheduler_at_once_each_equal_the_serial
     assert run.n_computed == config.n_maps()
     for name in ("a.zarr", "b.zarr"):
         assert_same_store(tmp_path / name, serial_store)
+
+
+def test_local_cluster_workers_keep_glibc_malloc_defaults_and_get_the_rust_threads_asked_for():
+    # oracle: the worker processes' own environment (os.environ there) and rayon's pool size there
+    from distributed import Client
+
+    from rps_rs import _core
+    from rps_rs.sweep.runner import local_cluster
+
+    with local_cluster(1, dashboard=False, rust_threads=1) as cluster, Client(cluster) as client:
+        seen = client.run(lambda: (os.environ.get("MALLOC_TRIM_THRESHOLD_"), _core.rayon_threads()))
+    assert list(seen.values()) == [(None, 1)]

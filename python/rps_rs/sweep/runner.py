@@ -144,9 +144,36 @@ def _dashboard_available() -> bool:
     return True
 
 
+def local_cluster(
+    workers: int, *, dashboard: bool, silence_logs: int = logging.ERROR, rust_threads: Optional[int] = None
+):
+    """A :class:`distributed.LocalCluster` of ``workers`` processes, one task thread each, and
+    ``rust_threads`` threads in each one's Rust pool (``RAYON_NUM_THREADS``; None: the cores shared out;
+    no result depends on it).
+
+    Dask's nannies start their workers with ``MALLOC_TRIM_THRESHOLD_=65536`` (to hand freed memory back
+    to the system); setting it also turns off glibc's adaptive mmap threshold, so every array above
+    128 KiB, of which a map makes dozens (a 12 288-user double-double column is 192 KiB), is mapped and
+    unmapped each time and its pages zeroed again: ~1 ms of a ~28 ms map at Nside 32. These workers
+    keep glibc's defaults; their memory is a few maps' arrays and the world lines."""
+    import dask
+    from distributed import LocalCluster
+
+    threads = max(1, (os.cpu_count() or 1) // workers) if rust_threads is None else rust_threads
+    with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+        return LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=":0" if dashboard else None,
+            silence_logs=silence_logs,
+            env={"RAYON_NUM_THREADS": str(threads)},
+        )
+
+
 def _connect(scheduler: Optional[str], workers: int, timeout_s: float):
     """(client, cluster or None); ClusterError if the scheduler cannot be reached within ``timeout_s``."""
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     if scheduler is not None:
         try:
@@ -156,16 +183,7 @@ def _connect(scheduler: Optional[str], workers: int, timeout_s: float):
                 f"cannot reach the Dask scheduler {scheduler} within {timeout_s:g} s ({type(exc).__name__}); "
                 f"start one with `dask scheduler` or leave out --scheduler; nothing was written"
             ) from None
-    threads = max(1, (os.cpu_count() or 1) // workers)
-    cluster = LocalCluster(
-        n_workers=workers,
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address=":0" if _dashboard_available() else None,
-        silence_logs=logging.ERROR,
-        # Rust threads per worker process: the cores shared out (no result depends on it)
-        env={"RAYON_NUM_THREADS": str(threads)},
-    )
+    cluster = local_cluster(workers, dashboard=_dashboard_available())
     try:
         return Client(cluster), cluster
     except BaseException:
