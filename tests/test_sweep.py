@@ -637,13 +637,16 @@ def test_two_sweeps_of_one_config_on_one_scheduler_at_once_each_equal_the_serial
         assert_same_store(tmp_path / name, serial_store)
 
 
-def test_local_cluster_workers_keep_glibc_malloc_defaults_and_get_the_rust_threads_asked_for():
-    # oracle: the worker processes' own environment (os.environ there) and rayon's pool size there
+def test_local_cluster_workers_keep_glibc_malloc_defaults_and_get_the_rust_threads_asked_for(monkeypatch):
+    # oracle: the worker processes' own environment (os.environ there) and rayon's pool size there; this
+    # process's environment holds the variable, as an earlier LocalCluster's nannies leave it
     from distributed import Client
 
     from rps_rs import _core
     from rps_rs.sweep.runner import local_cluster
 
+    monkeypatch.setenv("MALLOC_TRIM_THRESHOLD_", "65536")
     with local_cluster(1, dashboard=False, rust_threads=1) as cluster, Client(cluster) as client:
         seen = client.run(lambda: (os.environ.get("MALLOC_TRIM_THRESHOLD_"), _core.rayon_threads()))
     assert list(seen.values()) == [(None, 1)]
+    assert os.environ["MALLOC_TRIM_THRESHOLD_"] == "65536"  # this process's environment given back

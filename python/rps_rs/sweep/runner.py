@@ -144,6 +144,9 @@ def _dashboard_available() -> bool:
     return True
 
 
+_TRIM = "MALLOC_TRIM_THRESHOLD_"
+
+
 def local_cluster(
     workers: int, *, dashboard: bool, silence_logs: int = logging.ERROR, rust_threads: Optional[int] = None
 ):
@@ -155,20 +158,28 @@ def local_cluster(
     to the system); setting it also turns off glibc's adaptive mmap threshold, so every array above
     128 KiB, of which a map makes dozens (a 12 288-user double-double column is 192 KiB), is mapped and
     unmapped each time and its pages zeroed again: ~1 ms of a ~28 ms map at Nside 32. These workers
-    keep glibc's defaults; their memory is a few maps' arrays and the world lines."""
+    keep glibc's defaults, whatever this process's environment says (an earlier LocalCluster's nannies
+    leave the variable in ``os.environ``, which spawned workers inherit): their memory is a few maps'
+    arrays and the world lines. A worker Dask restarts later (after its process died) inherits this
+    process's environment as it is then; only its speed can differ, never a result."""
     import dask
     from distributed import LocalCluster
 
     threads = max(1, (os.cpu_count() or 1) // workers) if rust_threads is None else rust_threads
-    with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
-        return LocalCluster(
-            n_workers=workers,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=":0" if dashboard else None,
-            silence_logs=silence_logs,
-            env={"RAYON_NUM_THREADS": str(threads)},
-        )
+    inherited = os.environ.pop(_TRIM, None)
+    try:
+        with dask.config.set({f"distributed.nanny.pre-spawn-environ.{_TRIM}": None}):
+            return LocalCluster(
+                n_workers=workers,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=":0" if dashboard else None,
+                silence_logs=silence_logs,
+                env={"RAYON_NUM_THREADS": str(threads)},
+            )
+    finally:
+        if inherited is not None:
+            os.environ[_TRIM] = inherited
 
 
 def _connect(scheduler: Optional[str], workers: int, timeout_s: float):
