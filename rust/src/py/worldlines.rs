@@ -257,16 +257,23 @@ impl WorldLines {
     /// back evaluates bit for bit like the original, so integrated world lines
     /// can be shipped to other processes instead of integrated again there.
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Reduced<'py>> {
-        let this = slf.get();
-        let words = state::encode(&this.lines).map_err(PyValueError::new_err)?;
-        let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
+        let (this, py) = (slf.get(), slf.py());
+        // encoded without the GIL (a Dask worker pickles a key's ~4 MB for another worker in its event
+        // loop while its task thread computes), then written into the bytes object in one pass
+        let words = py.allow_threads(|| state::encode(&this.lines)).map_err(PyValueError::new_err)?;
+        let bytes = PyBytes::new_with(py, words.len() * 8, |buf| {
+            for (b, w) in buf.chunks_exact_mut(8).zip(&words) {
+                b.copy_from_slice(&w.to_le_bytes());
+            }
+            Ok(())
+        })?;
         let rebuild = slf.get_type().getattr("_from_state")?;
-        Ok((rebuild, (this.labels.clone(), PyBytes::new(slf.py(), &bytes))))
+        Ok((rebuild, (this.labels.clone(), bytes)))
     }
 
     /// The set `__reduce__` wrote out (labels, state bytes); ValueError for bytes it cannot have written.
     #[staticmethod]
-    fn _from_state(labels: Vec<String>, state: &[u8]) -> PyResult<WorldLines> {
+    fn _from_state(py: Python<'_>, labels: Vec<String>, state: &[u8]) -> PyResult<WorldLines> {
         if !state.len().is_multiple_of(8) {
             return Err(PyValueError::new_err(format!(
                 "world-line state of {} bytes: not whole float64 words",
@@ -277,7 +284,7 @@ impl WorldLines {
             .chunks_exact(8)
             .map(|c| f64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]))
             .collect();
-        let lines = state::decode(&words).map_err(PyValueError::new_err)?;
+        let lines = py.allow_threads(|| state::decode(&words)).map_err(PyValueError::new_err)?;
         if lines.len() != labels.len() {
             return Err(PyValueError::new_err(format!(
                 "world-line state holds {} lines but {} labels",
