@@ -26,6 +26,7 @@ from __future__ import annotations
 import logging
 import os
 import re
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -145,6 +146,7 @@ def _dashboard_available() -> bool:
 
 
 _TRIM = "MALLOC_TRIM_THRESHOLD_"
+_ENVIRON_LOCK = threading.Lock()
 
 
 def local_cluster(
@@ -161,11 +163,19 @@ def local_cluster(
     keep glibc's defaults, whatever this process's environment says (an earlier LocalCluster's nannies
     leave the variable in ``os.environ``, which spawned workers inherit): their memory is a few maps'
     arrays and the world lines. A worker Dask restarts later (after its process died) inherits this
-    process's environment as it is then; only its speed can differ, never a result."""
+    process's environment as it is then, and so do workers added by scaling the cluster; only their
+    speed can differ, never a result."""
+
+    threads = max(1, (os.cpu_count() or 1) // workers) if rust_threads is None else rust_threads
+    with _ENVIRON_LOCK:  # two clusters started at once must not restore the variable under each other
+        return _spawn(workers, dashboard, silence_logs, threads)
+
+
+def _spawn(workers: int, dashboard: bool, silence_logs: int, threads: int):
+    """:func:`local_cluster` itself, the variable out of this process's environment while the workers spawn."""
     import dask
     from distributed import LocalCluster
 
-    threads = max(1, (os.cpu_count() or 1) // workers) if rust_threads is None else rust_threads
     inherited = os.environ.pop(_TRIM, None)
     try:
         with dask.config.set({f"distributed.nanny.pre-spawn-environ.{_TRIM}": None}):

@@ -24,15 +24,21 @@ pub struct GuessTable {
     nodes: Vec<[f64; 8]>,
 }
 
+/// Intervals and spacing of the nodes over `span` (finite, ordered).
+fn layout(span: (f64, f64)) -> Option<(usize, f64)> {
+    let (a, b) = span;
+    if !(a.is_finite() && b.is_finite() && b > a) {
+        return None;
+    }
+    let n = ((b - a) / GUESS_STEP_M).ceil().max(1.0) as usize;
+    Some((n, (b - a) / n as f64))
+}
+
 impl GuessTable {
     /// Samples `event` at nodes spanning [span.0, span.1] (finite, ordered).
     pub fn build(span: (f64, f64), event: impl Fn(f64) -> Result<(Vec4, Vec4), EvalError>) -> Option<GuessTable> {
         let (a, b) = span;
-        if !(a.is_finite() && b.is_finite() && b > a) {
-            return None;
-        }
-        let n = ((b - a) / GUESS_STEP_M).ceil().max(1.0) as usize;
-        let h = (b - a) / n as f64;
+        let (n, h) = layout(span)?;
         let mut nodes = Vec::with_capacity(n + 1);
         for j in 0..=n {
             let tau = if j == n { b } else { a + h * j as f64 };
@@ -52,11 +58,22 @@ impl GuessTable {
         (self.tau0, self.h, self.span_end, &self.nodes)
     }
 
-    /// A table `parts` gave; None unless the times are finite, the spacing
-    /// positive and there are at least two nodes.
-    pub(crate) fn from_parts(tau0: f64, h: f64, span_end: f64, nodes: Vec<[f64; 8]>) -> Option<GuessTable> {
-        (tau0.is_finite() && span_end.is_finite() && h.is_finite() && h > 0.0 && nodes.len() >= 2)
-            .then_some(GuessTable { tau0, h, span_end, nodes })
+    /// A table `parts` gave for a line of proper-time `span` (as `build`
+    /// takes it); None unless its first node, spacing, end and node count
+    /// are exactly those `build` lays out for that span.
+    pub(crate) fn from_parts(
+        span: (f64, f64),
+        (tau0, h, span_end): (f64, f64, f64),
+        nodes: Vec<[f64; 8]>,
+    ) -> Option<GuessTable> {
+        let (n, step) = layout(span)?;
+        let same = |x: f64, y: f64| x.to_bits() == y.to_bits();
+        (same(tau0, span.0) && same(span_end, span.1) && same(h, step) && nodes.len() == n + 1).then_some(GuessTable {
+            tau0,
+            h,
+            span_end,
+            nodes,
+        })
     }
 
     /// X and U at tau in float64; OutsideSpan beyond the sampled span.

@@ -167,21 +167,21 @@ impl PerturbedWorldLine {
         PerturbedWorldLine { traj, bodies, guess: OnceLock::new(), positions: OnceLock::new() }
     }
 
-    /// The line with its tables as `tables` gave them (None: built on first use).
-    pub(crate) fn with_tables(
-        traj: Trajectory,
-        bodies: Arc<BodiesSolution>,
-        guess: Option<Option<GuessTable>>,
-        positions: Option<Option<SatPositions>>,
-    ) -> PerturbedWorldLine {
-        let line = PerturbedWorldLine::new(traj, bodies);
+    /// Gives a line read back (no table built yet) the tables its state
+    /// holds (None: built on first use), checked by the reader.
+    pub(crate) fn set_tables(&self, guess: Option<Option<GuessTable>>, positions: Option<Option<SatPositions>>) {
         if let Some(g) = guess {
-            let _ = line.guess.set(g);
+            let _ = self.guess.set(g);
         }
         if let Some(p) = positions {
-            let _ = line.positions.set(p);
+            let _ = self.positions.set(p);
         }
-        line
+    }
+
+    /// The proper-time span as the guess table samples it (float64).
+    pub(crate) fn guess_span(&self) -> (f64, f64) {
+        let (a, b) = self.span();
+        (a.to_f64(), b.to_f64())
     }
 
     /// The tables built so far (None: not yet), for `state`.
@@ -201,7 +201,7 @@ impl PerturbedWorldLine {
         self.guess
             .get_or_init(|| {
                 let (a, b) = self.span();
-                GuessTable::build((a.to_f64(), b.to_f64()), |tau| {
+                GuessTable::build(self.guess_span(), |tau| {
                     // the nodes' f64 times, clamped into the exact span
                     self.event(DD::from_f64(tau).max(a).min(b))
                 })

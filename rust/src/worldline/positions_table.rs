@@ -137,11 +137,19 @@ impl SatPositions {
         (&self.times, &self.geocentric, &self.coef)
     }
 
-    /// A table `parts` gave; None unless there is a flag per step and
-    /// `N` rows per step.
-    pub(crate) fn from_parts(times: Vec<DD>, geocentric: Vec<bool>, coef: Vec<Row>) -> Option<SatPositions> {
+    /// A table `parts` gave for the dense solution `sol`; None unless its
+    /// times are the solution's step times bit for bit, with a flag and `N`
+    /// rows per step.
+    pub(crate) fn from_parts(
+        sol: &Solution,
+        times: Vec<DD>,
+        geocentric: Vec<bool>,
+        coef: Vec<Row>,
+    ) -> Option<SatPositions> {
         let steps = times.len().checked_sub(1)?;
-        (steps >= 1 && geocentric.len() == steps && coef.len() == steps * N).then(|| SatPositions {
+        let same = |a: DD, b: DD| a.hi.to_bits() == b.hi.to_bits() && a.lo.to_bits() == b.lo.to_bits();
+        let on_steps = steps == sol.steps() && times.iter().enumerate().all(|(i, &t)| same(t, sol.step_time(i)));
+        (steps >= 1 && on_steps && geocentric.len() == steps && coef.len() == steps * N).then(|| SatPositions {
             times,
             geocentric,
             nodes: nodes(),

@@ -257,16 +257,19 @@ impl Reader<'_> {
         })
     }
 
-    fn guess_table(&mut self) -> Result<GuessTable, String> {
+    /// The guess table of a line whose float64 span is `span`.
+    fn guess_table(&mut self, span: (f64, f64)) -> Result<GuessTable, String> {
         let (tau0, h, span_end) = (self.word()?, self.word()?, self.word()?);
         let n = self.count(self.words.len() + 1)?;
         let flat = self.words_n(n.saturating_mul(8))?;
         let nodes = flat.chunks_exact(8).map(|c| std::array::from_fn(|k| c[k])).collect();
-        GuessTable::from_parts(tau0, h, span_end, nodes)
-            .ok_or_else(|| "world-line state holds an inconsistent guess table".to_string())
+        GuessTable::from_parts(span, (tau0, h, span_end), nodes)
+            .ok_or_else(|| "world-line state holds a guess table that does not fit its line".to_string())
     }
 
-    fn positions_table(&mut self) -> Result<SatPositions, String> {
+    /// The positions table of a direct trajectory `sol` (None: an Encke one, which has none).
+    fn positions_table(&mut self, sol: Option<&Solution>) -> Result<SatPositions, String> {
+        let sol = sol.ok_or("world-line state holds a positions table for an Encke trajectory")?;
         let n_times = self.count(self.words.len() + 1)?;
         let times = self.dds(n_times)?;
         let steps = n_times.saturating_sub(1);
@@ -277,8 +280,8 @@ impl Reader<'_> {
             return Err("world-line state holds a geocentric flag that is neither 0 nor 1".to_string());
         }
         let geocentric = flags.iter().map(|&w| w == 1.0).collect();
-        SatPositions::from_parts(times, geocentric, coef)
-            .ok_or_else(|| "world-line state holds an inconsistent positions table".to_string())
+        SatPositions::from_parts(sol, times, geocentric, coef)
+            .ok_or_else(|| "world-line state holds a positions table that does not fit its line".to_string())
     }
 
     fn solution(&mut self) -> Result<Solution, String> {
@@ -330,9 +333,16 @@ pub fn decode(words: &[f64]) -> Result<Vec<Arc<dyn WorldLine>>, String> {
             let nominal = NominalWorldLine::new(r.orbit()?);
             Trajectory::Encke(Box::new(EnckeTrajectory::from_parts(nominal, r.mixed()?)))
         };
-        let guess = r.table(Reader::guess_table)?;
-        let positions = r.table(Reader::positions_table)?;
-        lines.push(Arc::new(PerturbedWorldLine::with_tables(traj, set, guess, positions)));
+        let line = PerturbedWorldLine::new(traj, set);
+        let span = line.guess_span();
+        let guess = r.table(|r| r.guess_table(span))?;
+        let sol = match line.trajectory() {
+            Trajectory::Direct(sat) => Some(sat),
+            Trajectory::Encke(_) => None,
+        };
+        let positions = r.table(|r| r.positions_table(sol))?;
+        line.set_tables(guess, positions);
+        lines.push(Arc::new(line));
     }
     if r.at != words.len() {
         return Err(format!("world-line state has {} words past its end", words.len() - r.at));
@@ -452,10 +462,44 @@ mod tests {
         for cut in [full.len() - 1, full.len() - 200, bare.len() + 5] {
             assert!(decode(&full[..cut]).is_err(), "cut at {cut}");
         }
-        // the last line's geocentric flags end the state: one of them 0.5
+        // the last line (direct) ends the state: its guess table, then the positions
+        // table's flag, n_times, times, coefficient rows and geocentric flags
+        let refused = |words: &[f64], what: &str| match decode(words) {
+            Err(e) => assert!(e.contains(what), "{e}"),
+            Ok(_) => panic!("a state with {what} read back"),
+        };
         let mut bad_flag = full.clone();
         *bad_flag.last_mut().unwrap() = 0.5;
-        assert!(decode(&bad_flag).is_err());
+        refused(&bad_flag, "geocentric flag");
+        let Some(Stored::Perturbed(last)) = lines[2].stored() else { panic!("a perturbed line") };
+        let steps = last.step_times().len() - 1;
+        let times_at = full.len() - steps - steps * ROWS_PER_STEP * 8 - 2 * (steps + 1);
+        assert_eq!(full[times_at - 1], (steps + 1) as f64, "n_times where the layout puts it");
+        let mut moved = full.clone();
+        moved[times_at + 2] *= 1.0 + f64::EPSILON; // one step time off by an ulp
+        refused(&moved, "positions table that does not fit");
+        let (a, b) = last.guess_span();
+        let nodes = ((b - a) / crate::worldline::guess_table::GUESS_STEP_M).ceil() as usize + 1;
+        let h_at = times_at - 2 - 8 * nodes - 3;
+        assert_eq!(full[h_at + 2], nodes as f64, "n_nodes where the layout puts it");
+        let mut spaced = full.clone();
+        spaced[h_at] *= 1.0 + f64::EPSILON;
+        refused(&spaced, "guess table that does not fit");
+    }
+
+    /// An Encke line has no positions table: a state that gives it one is refused.
+    #[test]
+    fn a_positions_table_for_an_encke_line_is_refused() {
+        let lines = integrated_lines();
+        let encke = [lines[0].clone()];
+        let words = encode(&encke).expect("stored form");
+        let mut with = words.clone();
+        // the Encke line ends the state with its two table flags (none built): claim a positions table
+        assert_eq!(&words[words.len() - 2..], &[0.0, 0.0]);
+        *with.last_mut().unwrap() = 2.0;
+        with.extend([2.0, 0.0, 0.0, 0.0, 0.0]);
+        let err = decode(&with).err().expect("refused");
+        assert!(err.contains("Encke"), "{err}");
     }
 
     #[test]
