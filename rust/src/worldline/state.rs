@@ -19,7 +19,9 @@
 //! the positions table's `n_times`, the times, the coefficient rows (4 DD
 //! each) and a geocentric flag per step. Shipping built tables spares the
 //! reading process building them again (a table is a function of the
-//! solution alone: the values are those it would build). Reading rebuilds
+//! solution alone: the values are those it would build; the reader checks
+//! that a table fits its line, its step times and node layout, and trusts
+//! the geocentric flags). Reading rebuilds
 //! exactly the values written, so a line read back evaluates bit for bit like
 //! the original. Malformed input is an error, never a panic.
 
