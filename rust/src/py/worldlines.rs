@@ -6,7 +6,7 @@
 use crate::constants::{deg, R_EARTH_M};
 use crate::dd::DD;
 use crate::worldline::nominal::{CircularOrbit, Constellation, NominalWorldLine};
-use crate::worldline::{state, EvalError, Stored, WorldLine};
+use crate::worldline::{state, EvalError, WorldLine};
 use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
@@ -304,11 +304,7 @@ impl WorldLines {
     fn build_tables(&self, py: Python<'_>) {
         py.allow_threads(|| {
             use rayon::prelude::*;
-            self.lines.par_iter().for_each(|line| {
-                if let Some(Stored::Perturbed(p)) = line.stored() {
-                    p.build_tables();
-                }
-            })
+            self.lines.par_iter().for_each(|line| line.build_tables())
         })
     }
 

@@ -53,27 +53,17 @@ impl GuessTable {
         Some(GuessTable { tau0: a, h, span_end: b, nodes })
     }
 
-    /// (first node's tau, spacing, span end, nodes): what `from_parts` takes back.
-    pub(crate) fn parts(&self) -> (f64, f64, f64, &[[f64; 8]]) {
-        (self.tau0, self.h, self.span_end, &self.nodes)
+    /// The nodes: what `from_nodes` takes back (the rest follows from the span).
+    pub(crate) fn nodes(&self) -> &[[f64; 8]] {
+        &self.nodes
     }
 
-    /// A table `parts` gave for a line of proper-time `span` (as `build`
-    /// takes it); None unless its first node, spacing, end and node count
-    /// are exactly those `build` lays out for that span.
-    pub(crate) fn from_parts(
-        span: (f64, f64),
-        (tau0, h, span_end): (f64, f64, f64),
-        nodes: Vec<[f64; 8]>,
-    ) -> Option<GuessTable> {
-        let (n, step) = layout(span)?;
-        let same = |x: f64, y: f64| x.to_bits() == y.to_bits();
-        (same(tau0, span.0) && same(span_end, span.1) && same(h, step) && nodes.len() == n + 1).then_some(GuessTable {
-            tau0,
-            h,
-            span_end,
-            nodes,
-        })
+    /// The table `build` makes for a line of proper-time `span` whose node
+    /// values are `nodes`; None unless their count is the one `build` lays
+    /// out for that span.
+    pub(crate) fn from_nodes(span: (f64, f64), nodes: Vec<[f64; 8]>) -> Option<GuessTable> {
+        let (n, h) = layout(span)?;
+        (nodes.len() == n + 1).then_some(GuessTable { tau0: span.0, h, span_end: span.1, nodes })
     }
 
     /// X and U at tau in float64; OutsideSpan beyond the sampled span.

@@ -59,6 +59,10 @@ pub trait WorldLine: Send + Sync {
         None
     }
 
+    /// Builds now the lookup tables a line otherwise builds on first use
+    /// (so that `state` writes them out); none for analytic lines.
+    fn build_tables(&self) {}
+
     /// Event X(tau) and four-velocity U(tau) = dX/dtau.
     fn event(&self, tau: DD) -> Result<(Vec4, Vec4), EvalError>;
 

@@ -189,13 +189,6 @@ impl PerturbedWorldLine {
         (self.guess.get(), self.positions.get())
     }
 
-    /// Builds both tables now (each at most once; the same values as on
-    /// first use), so that pickling ships them.
-    pub fn build_tables(&self) {
-        self.guess();
-        self.positions();
-    }
-
     /// The float64 guess table (XT's opening), built on first use.
     fn guess(&self) -> Option<&GuessTable> {
         self.guess
@@ -294,6 +287,12 @@ impl WorldLine for PerturbedWorldLine {
 
     fn stored(&self) -> Option<Stored<'_>> {
         Some(Stored::Perturbed(self))
+    }
+
+    /// Both tables (each at most once; the same values as on first use).
+    fn build_tables(&self) {
+        self.guess();
+        self.positions();
     }
 
     fn event(&self, tau: DD) -> Result<(Vec4, Vec4), EvalError> {

@@ -132,24 +132,18 @@ impl SatPositions {
         Some(SatPositions { times, geocentric, nodes: th, coef })
     }
 
-    /// (step times, geocentric flags, coefficient rows): what `from_parts` takes back.
-    pub(crate) fn parts(&self) -> (&[DD], &[bool], &[Row]) {
-        (&self.times, &self.geocentric, &self.coef)
+    /// (geocentric flags, coefficient rows): what `from_parts` takes back
+    /// (the step times are the solution's).
+    pub(crate) fn parts(&self) -> (&[bool], &[Row]) {
+        (&self.geocentric, &self.coef)
     }
 
-    /// A table `parts` gave for the dense solution `sol`; None unless its
-    /// times are the solution's step times bit for bit, with a flag and `N`
-    /// rows per step.
-    pub(crate) fn from_parts(
-        sol: &Solution,
-        times: Vec<DD>,
-        geocentric: Vec<bool>,
-        coef: Vec<Row>,
-    ) -> Option<SatPositions> {
-        let steps = times.len().checked_sub(1)?;
-        let same = |a: DD, b: DD| a.hi.to_bits() == b.hi.to_bits() && a.lo.to_bits() == b.lo.to_bits();
-        let on_steps = steps == sol.steps() && times.iter().enumerate().all(|(i, &t)| same(t, sol.step_time(i)));
-        (steps >= 1 && on_steps && geocentric.len() == steps && coef.len() == steps * N).then(|| SatPositions {
+    /// The table `build` makes from the dense solution `sol`, given its
+    /// flags and rows; None unless there is a flag and `N` rows per step.
+    pub(crate) fn from_parts(sol: &Solution, geocentric: Vec<bool>, coef: Vec<Row>) -> Option<SatPositions> {
+        let steps = sol.steps();
+        let times = (0..=steps).map(|i| sol.step_time(i)).collect();
+        (steps >= 1 && geocentric.len() == steps && coef.len() == steps * N).then(|| SatPositions {
             times,
             geocentric,
             nodes: nodes(),

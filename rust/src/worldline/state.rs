@@ -15,13 +15,15 @@
 //! float64 coefficients. The tables are the two a perturbed line builds on
 //! first use (XT's float64 guesses, TX's positions), each `0` (not built
 //! yet), `1` (built, none: sampling failed) or `2` and the table: the guess
-//! table's first node, spacing, span end, `n_nodes` and the nodes' 8 words;
-//! the positions table's `n_times`, the times, the coefficient rows (4 DD
-//! each) and a geocentric flag per step. Shipping built tables spares the
-//! reading process building them again (a table is a function of the
-//! solution alone: the values are those it would build; the reader checks
-//! that a table fits its line, its step times and node layout, and trusts
-//! the geocentric flags). Reading rebuilds
+//! table's `n_nodes` and the nodes' 8 words; the positions table's
+//! coefficient rows (4 DD each, `N` per step of the solution) and a
+//! geocentric flag per step. What follows from the line is not written
+//! (the guess nodes' spacing and ends from its span, the positions table's
+//! step times from its solution), so a table cannot disagree with its line
+//! there; the node count must be the span's. Shipping built tables spares
+//! the reading process building them again (a table is a function of the
+//! solution alone: the values are those it would build; the geocentric
+//! flags are read as written). Reading rebuilds
 //! exactly the values written, so a line read back evaluates bit for bit like
 //! the original. Malformed input is an error, never a panic.
 
@@ -97,15 +99,13 @@ fn push_tables(out: &mut Vec<f64>, p: &PerturbedWorldLine) {
     let (guess, positions) = p.tables();
     out.push(table_flag(guess));
     if let Some(Some(g)) = guess {
-        let (tau0, h, span_end, nodes) = g.parts();
-        out.extend([tau0, h, span_end, nodes.len() as f64]);
-        out.extend(nodes.iter().flatten());
+        out.push(g.nodes().len() as f64);
+        out.extend(g.nodes().iter().flatten());
     }
     out.push(table_flag(positions));
     if let Some(Some(t)) = positions {
-        let (times, geocentric, coef) = t.parts();
-        out.push(times.len() as f64);
-        for d in times.iter().chain(coef.iter().flatten()) {
+        let (geocentric, coef) = t.parts();
+        for d in coef.iter().flatten() {
             push_dd(out, *d);
         }
         out.extend(geocentric.iter().map(|&g| g as u8 as f64));
@@ -261,20 +261,17 @@ impl Reader<'_> {
 
     /// The guess table of a line whose float64 span is `span`.
     fn guess_table(&mut self, span: (f64, f64)) -> Result<GuessTable, String> {
-        let (tau0, h, span_end) = (self.word()?, self.word()?, self.word()?);
         let n = self.count(self.words.len() + 1)?;
         let flat = self.words_n(n.saturating_mul(8))?;
         let nodes = flat.chunks_exact(8).map(|c| std::array::from_fn(|k| c[k])).collect();
-        GuessTable::from_parts(span, (tau0, h, span_end), nodes)
+        GuessTable::from_nodes(span, nodes)
             .ok_or_else(|| "world-line state holds a guess table that does not fit its line".to_string())
     }
 
     /// The positions table of a direct trajectory `sol` (None: an Encke one, which has none).
     fn positions_table(&mut self, sol: Option<&Solution>) -> Result<SatPositions, String> {
         let sol = sol.ok_or("world-line state holds a positions table for an Encke trajectory")?;
-        let n_times = self.count(self.words.len() + 1)?;
-        let times = self.dds(n_times)?;
-        let steps = n_times.saturating_sub(1);
+        let steps = sol.steps();
         let flat = self.dds(steps.saturating_mul(ROWS_PER_STEP * 4))?;
         let coef = flat.chunks_exact(4).map(|c| std::array::from_fn(|k| c[k])).collect();
         let flags = self.words_n(steps)?;
@@ -282,7 +279,7 @@ impl Reader<'_> {
             return Err("world-line state holds a geocentric flag that is neither 0 nor 1".to_string());
         }
         let geocentric = flags.iter().map(|&w| w == 1.0).collect();
-        SatPositions::from_parts(sol, times, geocentric, coef)
+        SatPositions::from_parts(sol, geocentric, coef)
             .ok_or_else(|| "world-line state holds a positions table that does not fit its line".to_string())
     }
 
@@ -403,11 +400,7 @@ mod tests {
     }
 
     fn build_tables(lines: &[Arc<dyn WorldLine>]) {
-        for line in lines {
-            if let Some(Stored::Perturbed(p)) = line.stored() {
-                p.build_tables();
-            }
-        }
+        lines.iter().for_each(|line| line.build_tables());
     }
 
     fn bits(words: &[f64]) -> Vec<u64> {
@@ -475,18 +468,17 @@ mod tests {
         refused(&bad_flag, "geocentric flag");
         let Some(Stored::Perturbed(last)) = lines[2].stored() else { panic!("a perturbed line") };
         let steps = last.step_times().len() - 1;
-        let times_at = full.len() - steps - steps * ROWS_PER_STEP * 8 - 2 * (steps + 1);
-        assert_eq!(full[times_at - 1], (steps + 1) as f64, "n_times where the layout puts it");
-        let mut moved = full.clone();
-        moved[times_at + 2] *= 1.0 + f64::EPSILON; // one step time off by an ulp
-        refused(&moved, "positions table that does not fit");
+        let flag_at = full.len() - steps - steps * ROWS_PER_STEP * 8 - 1;
+        assert_eq!(full[flag_at], 2.0, "the positions table's flag where the layout puts it");
         let (a, b) = last.guess_span();
         let nodes = ((b - a) / crate::worldline::guess_table::GUESS_STEP_M).ceil() as usize + 1;
-        let h_at = times_at - 2 - 8 * nodes - 3;
-        assert_eq!(full[h_at + 2], nodes as f64, "n_nodes where the layout puts it");
-        let mut spaced = full.clone();
-        spaced[h_at] *= 1.0 + f64::EPSILON;
-        refused(&spaced, "guess table that does not fit");
+        let count_at = flag_at - 8 * nodes - 1;
+        assert_eq!(full[count_at], nodes as f64, "n_nodes where the layout puts it");
+        // one node fewer than the span lays out (the words that follow kept in place)
+        let mut short = full[..count_at].to_vec();
+        short.push((nodes - 1) as f64);
+        short.extend_from_slice(&full[count_at + 9..]);
+        refused(&short, "guess table that does not fit");
     }
 
     /// An Encke line has no positions table: a state that gives it one is refused.
@@ -499,7 +491,6 @@ mod tests {
         // the Encke line ends the state with its two table flags (none built): claim a positions table
         assert_eq!(&words[words.len() - 2..], &[0.0, 0.0]);
         *with.last_mut().unwrap() = 2.0;
-        with.extend([2.0, 0.0, 0.0, 0.0, 0.0]);
         let err = decode(&with).err().expect("refused");
         assert!(err.contains("Encke"), "{err}");
     }
