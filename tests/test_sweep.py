@@ -650,3 +650,29 @@ def test_local_cluster_workers_keep_glibc_malloc_defaults_and_get_the_rust_threa
         seen = client.run(lambda: (os.environ.get("MALLOC_TRIM_THRESHOLD_"), _core.rayon_threads()))
     assert list(seen.values()) == [(None, 1)]
     assert os.environ["MALLOC_TRIM_THRESHOLD_"] == "65536"  # this process's environment given back
+
+
+def test_local_cluster_runs_dasks_periodic_callbacks_at_the_quiet_intervals_unless_the_user_set_them():
+    # oracle: the callback periods (ms) that the scheduler, the nanny and the worker process themselves
+    # hold; the user's own setting (the tick here) wins over ours
+    import dask
+    from distributed import Client
+
+    from rps_rs.sweep.runner import QUIET_INTERVALS, local_cluster
+
+    def ms(key):
+        return dask.utils.parse_timedelta(QUIET_INTERVALS[key], default="ms") * 1000
+
+    with dask.config.set({"distributed.admin.tick.interval": "40ms"}):
+        cluster = local_cluster(1, dashboard=False, rust_threads=1)
+    with cluster, Client(cluster) as client:
+        sched = {k: v.callback_time for k, v in cluster.scheduler.periodic_callbacks.items()}
+        (nanny,) = [{k: v.callback_time for k, v in w.periodic_callbacks.items()} for w in cluster.workers.values()]
+        (worker,) = client.run(
+            lambda dask_worker: {k: v.callback_time for k, v in dask_worker.periodic_callbacks.items()}
+        ).values()
+    assert sched["tick"] == nanny["tick"] == worker["tick"] == 40
+    assert sched["monitor"] == ms("distributed.admin.system-monitor.interval")
+    assert nanny["memory_monitor"] == worker["memory_monitor"] == ms("distributed.worker.memory.monitor-interval")
+    assert worker["profile"] == ms("distributed.worker.profile.interval")
+    assert dask.config.get("distributed.admin.system-monitor.interval") == "500ms"  # this process's config as it was
