@@ -118,7 +118,8 @@ def _template(config: SweepConfig):
             d, s, c = [*d, "slot"], [*s, _SLOTS], [*c, _SLOTS]
         # one dask chunk per variable: only the metadata is written (compute=False), and a graph of one
         # write per map costs ~0.3 ms per map to build (1.8 s against 0.6 s for 3840 maps); Zarr chunks: the encoding
-        data_vars[name] = (d, da.full(s, fill, dtype=dtype, chunks=tuple(s)))
+        # named, so that dask does not hash its arguments (a few ms per variable; the array is never computed)
+        data_vars[name] = (d, da.full(s, fill, dtype=dtype, chunks=tuple(s), name=f"rps-sweep-fill-{name}"))
         encoding[name] = {"chunks": tuple(c), "_FillValue": None, **_compression()}
     for n in coords:
         encoding[n] = {"_FillValue": None} if n != "pixel" else {}
