@@ -373,6 +373,11 @@ def batches(pending: list, n_workers: int) -> list:
     return out
 
 
+#: Seconds the in-flight window keeps the cluster's thread count before asking the scheduler again (one
+#: round trip, ~2 ms of the driver's loop, per ask; it was asked after every batch).
+SLOTS_TTL_S = 1.0
+
+
 def _task_slots(client) -> int:
     """The cluster's worker threads now, each a task slot (0 while no worker has joined); the batches
     and the in-flight window count them as "workers" (one thread each for a LocalCluster)."""
@@ -452,6 +457,7 @@ class _Run:
         self.by_key: dict = {}  # task key -> (its (spec, plan) batch, priority, attempt)
         self.futures: list = []  # every task submitted (lines aside)
         self.queue: list = []  # (batch, priority) not yet submitted, the next one last
+        self._slots = (0, -float("inf"))  # (task slots, when asked)
 
     def lines_future(self, plan):
         entry = self.lines[plan.worldlines_key()]
@@ -483,16 +489,24 @@ class _Run:
 
     def submit_all(self, pending: list) -> None:
         """Plan the batches and submit the first window of them (see :data:`IN_FLIGHT_PER_WORKER`)."""
-        self.queue = [(batch, -i) for i, batch in enumerate(batches(pending, _task_slots(self.client)))]
+        self.queue = [(batch, -i) for i, batch in enumerate(batches(pending, self.slots()))]
         for batch, _ in self.queue:
             key = batch[0][1].worldlines_key()
             self.lines.setdefault(key, _Lines(index=len(self.lines))).tasks += 1
         self.queue.reverse()  # popped from the end: in the order planned
         self.top_up()
 
+    def slots(self) -> int:
+        """:func:`_task_slots`, asked again once :data:`SLOTS_TTL_S` have passed (workers that join or leave
+        mid-run change the window within that time)."""
+        slots, asked = self._slots
+        if time.monotonic() - asked >= SLOTS_TTL_S:
+            self._slots = slots, asked = _task_slots(self.client), time.monotonic()
+        return slots
+
     def top_up(self) -> list:
         """Submit batches until the window (two per worker thread now, at least two) is full; the new futures."""
-        window = max(2, IN_FLIGHT_PER_WORKER * _task_slots(self.client))
+        window = max(2, IN_FLIGHT_PER_WORKER * self.slots())
         new = []
         while self.queue and len(self.by_key) < window:
             batch, priority = self.queue.pop()
