@@ -99,6 +99,7 @@ use super::status::Status;
 use super::tx::{choose, locate, Location, RootRule};
 use crate::dd::DD;
 use crate::spacetime::{is_finite, norm3, sub, Vec4};
+use crate::worldline::positions_of;
 use faer::linalg::solvers::ColPivQr;
 use faer::prelude::*;
 use faer::Mat;
@@ -649,15 +650,13 @@ pub fn locate_lsq(g: &[Vec4], rule: &RootRule) -> LsqFix {
     LsqFix::failed(n, MAX_ITER, Status::NoConvergence)
 }
 
-/// Emission events of `lines` at proper times `tau` (same length), then
-/// `locate_lsq`; a world-line evaluation failure is the element's status.
+/// Emission events of `lines` at proper times `tau` (same length; all N
+/// evaluated together, `positions_of`), then `locate_lsq`; a world-line
+/// evaluation failure is the element's status.
 pub fn locate_lsq_from(lines: &Lines, tau: &[DD], rule: &RootRule) -> LsqFix {
     let mut g = Vec::with_capacity(tau.len());
-    for (l, &t) in lines.iter().zip(tau) {
-        match l.position(t) {
-            Ok(x) => g.push(x),
-            Err(e) => return LsqFix::failed(tau.len(), 0, e.into()),
-        }
+    if let Err(e) = positions_of(lines, tau, &mut g) {
+        return LsqFix::failed(tau.len(), 0, e.into());
     }
     locate_lsq(&g, rule)
 }

@@ -74,6 +74,14 @@ pub trait WorldLine: Send + Sync {
         self.event(tau).map(|(x, _)| x)
     }
 
+    /// `position(tau)` located in this line's positions table and not yet
+    /// run, where it is that table's geocentric Horner chain (None: no such
+    /// table or another case; `positions_of` then calls `position`).
+    fn position_chain(&self, tau: DD) -> Option<positions_table::Chain<'_>> {
+        let _ = tau;
+        None
+    }
+
     /// X and U at `tau` given (x0, u0) at `from` from this line's `event`
     /// or an earlier `event_near`, for solvers whose iterates move by tiny
     /// steps (XT's double-double Newton steps are ~1e-2 m). The default
@@ -117,4 +125,45 @@ pub fn check_span(tau: DD, span: (DD, DD)) -> Result<(), EvalError> {
         return Err(EvalError::OutsideSpan);
     }
     Ok(())
+}
+
+/// `lines[k].position(taus[k])` for every k, in order, into `out`: the
+/// positions-table chains among them four at a time
+/// (`positions_table::eval_four`, the same bits), the rest one by one. The
+/// first failure in order is returned, as a loop of `position` would (a
+/// chain cannot fail: its line is inside its span).
+pub fn positions_of(lines: &[&dyn WorldLine], taus: &[DD], out: &mut Vec<Vec4>) -> Result<(), EvalError> {
+    assert_eq!(lines.len(), taus.len(), "one proper time per line");
+    out.clear();
+    out.resize(lines.len(), [DD::ZERO; 4]);
+    // up to four chains (index, chain); a group's first fills the spare lanes
+    let mut group: Option<[(usize, positions_table::Chain<'_>); 4]> = None;
+    let mut held = 0;
+    let flush = |group: &[(usize, positions_table::Chain<'_>); 4], held: usize, out: &mut [Vec4]| {
+        let rows = positions_table::eval_four(&group.map(|(_, c)| c));
+        for (&(k, _), row) in group[..held].iter().zip(rows) {
+            out[k] = match row {
+                Some(x) => x,
+                None => lines[k].position(taus[k])?,
+            };
+        }
+        Ok(())
+    };
+    for (k, (l, &t)) in lines.iter().zip(taus).enumerate() {
+        let Some(c) = l.position_chain(t) else {
+            out[k] = l.position(t)?;
+            continue;
+        };
+        let g = group.get_or_insert([(k, c); 4]);
+        g[held] = (k, c);
+        held += 1;
+        if held == 4 {
+            flush(g, held, out)?;
+            (group, held) = (None, 0);
+        }
+    }
+    match &group {
+        Some(g) => flush(g, held, out),
+        None => Ok(()),
+    }
 }

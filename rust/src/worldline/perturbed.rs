@@ -22,7 +22,7 @@ use crate::spacetime::Vec4;
 use crate::worldline::encke::{self, EnckeTrajectory};
 use crate::worldline::guess_table::GuessTable;
 use crate::worldline::nominal::{CircularOrbit, NominalWorldLine};
-use crate::worldline::positions_table::SatPositions;
+use crate::worldline::positions_table::{Chain, SatPositions};
 use crate::worldline::{check_span, EvalError, Stored, WorldLine};
 use std::sync::{Arc, OnceLock};
 use std::time::Instant;
@@ -328,6 +328,14 @@ impl WorldLine for PerturbedWorldLine {
         Ok([y[0], y[1] - e[0], y[2] - e[1], y[3] - e[2]])
     }
 
+    /// The positions table's chain where `position` would run it and return
+    /// its result as it is (a direct trajectory, tau inside the span, a
+    /// geocentric step).
+    fn position_chain(&self, tau: DD) -> Option<Chain<'_>> {
+        check_span(tau, self.span()).ok()?;
+        self.positions()?.chain_at(tau)
+    }
+
     fn event_f64(&self, tau: f64) -> Result<([f64; 4], [f64; 4]), EvalError> {
         match self.guess() {
             Some(g) => g.eval(tau),
@@ -492,6 +500,7 @@ mod tests {
     use super::*;
     use crate::dynamics::bodies::{state_from_si, Body};
     use crate::worldline::nominal::Constellation;
+    use crate::worldline::positions_of;
 
     /// Oracle: `event`, from the full dense outputs. `position` uses the
     /// positions-only refits of the same polynomials: equal up to their
@@ -502,24 +511,21 @@ mod tests {
     /// Budget 1e-17 m + 4e-30 |X|: 1e7 below the integration's own error
     /// (1e-10 m), and the same span errors. The float64 guesses follow `event` within the
     /// Hermite bound (~3e-4 m) plus the float64 rounding of t.
-    #[test]
-    fn positions_only_evaluation_matches_the_full_event() {
-        let orbit = Constellation::Galileo.orbit(2, false).unwrap();
-        // a Moon-like body (rounded geocentric DE421 state; a test input only)
+    /// Galileo slot `slot` over half a period with a Moon-like body (rounded
+    /// geocentric DE421 state; a test input only), by `integrator`.
+    fn moon_run(slot: usize, integrator: Integrator) -> OrbitRun {
+        let orbit = Constellation::Galileo.orbit(slot, false).unwrap();
         let moon =
             state_from_si([3.56109526e8, -1.66239168e8, -9.50690595e7], [436.58446182, 817.33308137, 276.70739487]);
         let t_end = bodies_t_end_m(&[orbit], 0.5);
         let bodies = Arc::new(BodiesSolution::integrate(&[(Body::Moon, moon)], t_end, 1e-20).unwrap());
-        let run = integrate_satellite(
-            bodies,
-            Metric::Paper,
-            Integrator::Direct,
-            Case::parse("moon").unwrap(),
-            &orbit,
-            0.5,
-            1e-20,
-        )
-        .unwrap();
+        integrate_satellite(bodies, Metric::Paper, integrator, Case::parse("moon").unwrap(), &orbit, 0.5, 1e-20)
+            .unwrap()
+    }
+
+    #[test]
+    fn positions_only_evaluation_matches_the_full_event() {
+        let run = moon_run(2, Integrator::Direct);
         let line = &run.line;
         // inside every step of the positions table, of both kinds (here 166
         // geocentric steps and 18 that straddle a step of the Moon's
@@ -562,6 +568,50 @@ mod tests {
         }
         assert_eq!(line.position(b * 1.0001).unwrap_err(), EvalError::OutsideSpan);
         assert_eq!(line.position(DD::from_f64(f64::NAN)).unwrap_err(), EvalError::NotFinite);
+    }
+
+    /// Oracle: `position` one call at a time. `positions_of` runs the
+    /// positions tables' chains four at a time; every event must have the
+    /// bits of its own `position` call, for lines of every kind (direct with
+    /// geocentric and straddling steps, Encke, nominal) and proper times at
+    /// step starts, inside steps and at the span's end, in groups of any
+    /// length, and the first failure in order must be the error.
+    #[test]
+    fn positions_of_gives_the_bits_of_position_one_at_a_time() {
+        let (direct, other, encke) =
+            (moon_run(2, Integrator::Direct), moon_run(5, Integrator::Direct), moon_run(3, Integrator::Encke));
+        let nominal = NominalWorldLine::new(Constellation::Galileo.orbit(7, false).unwrap());
+        let (mut lines, mut taus): (Vec<&dyn WorldLine>, Vec<DD>) = (vec![], vec![]);
+        for (i, (t0, t1, _)) in direct.line.positions().unwrap().steps().enumerate() {
+            let th = [0.0, 0.37, 0.999][i % 3];
+            let tau = t0 + (t1 - t0) * th;
+            let l: &dyn WorldLine = match i % 5 {
+                0 | 2 => &*direct.line,
+                1 => &*other.line,
+                3 => &*encke.line,
+                _ => &nominal,
+            };
+            lines.push(l);
+            taus.push(tau);
+        }
+        lines.push(&*direct.line);
+        taus.push(direct.line.span().1);
+        let one = |n: usize| -> Vec<Vec4> { (0..n).map(|k| lines[k].position(taus[k]).unwrap()).collect() };
+        let mut out = vec![];
+        for n in [0, 1, 3, 4, 5, 9, lines.len()] {
+            positions_of(&lines[..n], &taus[..n], &mut out).unwrap();
+            let bits = |v: &[Vec4]| -> Vec<u64> {
+                v.iter().flatten().flat_map(|d| [d.hi.to_bits(), d.lo.to_bits()]).collect()
+            };
+            assert_eq!(bits(&out), bits(&one(n)), "{n} lines");
+        }
+        // the first failure in order: outside the span, then not finite
+        let mut bad = taus[..8].to_vec();
+        bad[6] = DD::from_f64(f64::NAN);
+        bad[3] = direct.line.span().1 * 1.0001;
+        assert_eq!(positions_of(&lines[..8], &bad, &mut out), Err(EvalError::OutsideSpan));
+        bad[3] = taus[3];
+        assert_eq!(positions_of(&lines[..8], &bad, &mut out), Err(EvalError::NotFinite));
     }
 }
 

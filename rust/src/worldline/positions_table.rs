@@ -182,6 +182,17 @@ impl SatPositions {
         Some((fma_dispatch!(horner(a: &[Row] = a, nodes: &[DD; N] = nodes, theta: DD = theta) -> Row), geo))
     }
 
+    /// The evaluation at tau as `eval` would run it, when it is the common
+    /// case: tau inside a step that holds geocentric positions, not at the
+    /// step's start (None otherwise: `eval` itself, or the caller's Earth
+    /// subtraction, handles those). `eval_chains` runs several at once.
+    pub fn chain_at(&self, tau: DD) -> Option<Chain<'_>> {
+        match self.step_at(tau)? {
+            (a, true, Some(theta)) => Some(Chain { a, nodes: &self.nodes, theta }),
+            _ => None,
+        }
+    }
+
     /// The step's coefficients, its kind, and theta = (tau - tau_i)/h (None
     /// when tau is the step's start, whose state is stored exactly).
     fn step_at(&self, tau: DD) -> Option<(&[Row], bool, Option<DD>)> {
@@ -190,6 +201,53 @@ impl SatPositions {
         let theta = (tau != self.times[i]).then(|| (tau - self.times[i]) / (self.times[i + 1] - self.times[i]));
         Some((a, self.geocentric[i], theta))
     }
+}
+
+/// One geocentric evaluation of `eval`, located but not run (`chain_at`).
+#[derive(Clone, Copy)]
+pub struct Chain<'a> {
+    a: &'a [Row],
+    nodes: &'a [DD; N],
+    theta: DD,
+}
+
+/// Four chains evaluated together, in interleaved AVX2 chains where the
+/// CPU has AVX2 and FMA, so that one evaluation's dependent double-double
+/// steps overlap the others' (a single chain is latency bound). out[k] is
+/// `eval`'s geocentric position for chains[k], bit for bit (the same lane
+/// operations in the same order), or None where the CPU lacks AVX2 and FMA
+/// or a component is not finite (`eval` then handles it, with its scalar
+/// fallback).
+pub fn eval_four(chains: &[Chain<'_>; 4]) -> [Option<Row>; 4] {
+    #[cfg(target_arch = "x86_64")]
+    if crate::dd::cpu::has_avx2_fma() {
+        // SAFETY: the CPU has AVX2 and FMA (checked just above).
+        return unsafe { horner_avx2_x4(chains) };
+    }
+    [None; 4]
+}
+
+/// Four `horner_avx2` chains in one loop.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn horner_avx2_x4(c: &[Chain<'_>; 4]) -> [Option<Row>; 4] {
+    use crate::dd::simd4::{add, all_finite, load, mul, splat, store};
+    let at = |k: usize, j: usize| c[k].a[j].as_ptr() as *const f64;
+    let mut p = [load(at(0, N - 1)), load(at(1, N - 1)), load(at(2, N - 1)), load(at(3, N - 1))];
+    for j in (1..N - 1).rev() {
+        for (k, pk) in p.iter_mut().enumerate() {
+            let w = c[k].theta - c[k].nodes[j];
+            *pk = add(load(at(k, j)), mul(splat(w.hi, w.lo), *pk));
+        }
+    }
+    std::array::from_fn(|k| {
+        let r = add(load(at(k, 0)), mul(splat(c[k].theta.hi, c[k].theta.lo), p[k]));
+        all_finite(r).then(|| {
+            let mut out = [DD::ZERO; COMPONENTS];
+            store(r, out.as_mut_ptr() as *mut f64);
+            out
+        })
+    })
 }
 
 /// The Newton form at theta, the components' chains interleaved.
