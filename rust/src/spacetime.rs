@@ -45,6 +45,35 @@ pub fn sub(a: &Vec4, b: &Vec4) -> Vec4 {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2], a[3] - b[3]]
 }
 
+/// `sub(e, origin)` rounded to float64 (each component's hi) for every e
+/// of `events`, into `out`: the four components of a difference in AVX2
+/// lanes where the CPU has AVX2 and FMA, each lane `sub`'s operations
+/// (`dd::simd4::add` of the negated origin, a non-finite lane then as
+/// `sub`'s fallback), so the same bits as the scalar loop.
+pub fn differences_hi(events: &[Vec4], origin: &Vec4, out: &mut Vec<[f64; 4]>) {
+    out.clear();
+    #[cfg(target_arch = "x86_64")]
+    if crate::dd::cpu::has_avx2_fma() {
+        // SAFETY: the CPU has AVX2 and FMA (checked just above).
+        return unsafe { differences_hi_avx2(events, origin, out) };
+    }
+    out.extend(events.iter().map(|e| sub(e, origin).map(|c| c.hi)));
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn differences_hi_avx2(events: &[Vec4], origin: &Vec4, out: &mut Vec<[f64; 4]>) {
+    use crate::dd::simd4::{add, load, store};
+    let minus = origin.map(|c| -c);
+    let o = load(minus.as_ptr() as *const f64);
+    for e in events {
+        let mut d = [DD::ZERO; 4];
+        store(add(load(e.as_ptr() as *const f64), o), d.as_mut_ptr() as *mut f64);
+        // `add_dd`'s `finish`: a non-finite sum is the float64 sum of the hi parts
+        out.push(std::array::from_fn(|k| if d[k].hi.is_finite() { d[k].hi } else { e[k].hi + minus[k].hi }));
+    }
+}
+
 #[inline]
 pub fn add(a: &Vec4, b: &Vec4) -> Vec4 {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3]]
@@ -183,6 +212,38 @@ mod tests {
 
     fn v(a: [f64; 4]) -> Vec4 {
         a.map(DD::from_f64)
+    }
+
+    /// Oracle: `sub` one event at a time. `differences_hi` (AVX2 lanes here)
+    /// must give its bits: random double-doubles at GNSS scales (t ~ 1e13 m,
+    /// x ~ 3e7 m, lo parts of full width), cancelling pairs, and non-finite
+    /// components (an infinite sum, NaN, overflow to infinity), where the
+    /// scalar `finish` falls back to the sum of the hi parts.
+    #[test]
+    fn differences_hi_has_the_bits_of_sub() {
+        let mut st = 11u64;
+        let mut u = || (crate::tests::splitmix64(&mut st) >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0;
+        let mut dd = |scale: f64| {
+            let hi = u() * scale;
+            DD { hi, lo: u() * hi.abs() * f64::EPSILON * 0.5 }
+        };
+        let o: Vec4 = [dd(1.3e13), dd(3e7), dd(3e7), dd(3e7)];
+        let mut events: Vec<Vec4> = (0..200).map(|_| [dd(1.3e13), dd(3e7), dd(3e7), dd(3e7)]).collect();
+        events.push(o); // exact cancellation
+        events.push([o[0] + DD::from_f64(1e-3), o[1], -o[2], o[3] * 1e-20]);
+        events.push([DD::from_f64(f64::INFINITY), DD::from_f64(f64::NAN), DD::from_f64(f64::MAX), dd(1.0)]);
+        let big: Vec4 = [DD::from_f64(-f64::MAX), DD::from_f64(f64::NEG_INFINITY), DD::ZERO, DD::from_f64(f64::NAN)];
+        let bits = |v: &[[f64; 4]]| -> Vec<u64> { v.iter().flatten().map(|x| x.to_bits()).collect() };
+        for origin in [o, big] {
+            let mut out = vec![];
+            differences_hi(&events, &origin, &mut out);
+            let want: Vec<[f64; 4]> = events.iter().map(|e| sub(e, &origin).map(|c| c.hi)).collect();
+            // NaN payloads and signs aside (unspecified in Rust), the bits agree
+            let norm = |v: &[[f64; 4]]| -> Vec<u64> {
+                bits(v).into_iter().map(|b| if f64::from_bits(b).is_nan() { u64::MAX } else { b }).collect()
+            };
+            assert_eq!(norm(&out), norm(&want));
+        }
     }
 
     /// Oracle: the plain (no FMA) copy; the dispatched dot3 must give its bits.

@@ -25,7 +25,7 @@
 
 use super::least_squares::RANK_TOL;
 use crate::dd::DD;
-use crate::spacetime::{is_finite, sub, Vec4};
+use crate::spacetime::{differences_hi, is_finite, Vec4};
 use faer::prelude::*;
 use faer::Mat;
 use nalgebra::{Dyn, OMatrix, U2, U4};
@@ -52,7 +52,8 @@ pub struct Rows {
 impl Rows {
     pub fn new(g: &[Vec4]) -> Rows {
         let Some(g0) = g.first() else { return Rows { o: [DD::NAN; 4], h: vec![] } };
-        let e: Vec<[f64; 4]> = g.iter().map(|ga| sub(ga, g0).map(|v| v.hi)).collect();
+        let mut e = Vec::with_capacity(g.len());
+        differences_hi(g, g0, &mut e);
         let n = e.len() as f64;
         let c: [f64; 4] = std::array::from_fn(|k| e.iter().map(|ea| ea[k]).sum::<f64>() / n);
         let size = e.iter().fold(0.0f64, |m, ea| (0..4).fold(m, |m, k| m.max((ea[k] - c[k]).abs())));

@@ -16,7 +16,7 @@
 use super::batch::Lines;
 use super::status::Status;
 use crate::dd::DD;
-use crate::spacetime::{is_finite, sub, Vec4};
+use crate::spacetime::{differences_hi, is_finite, sub, Vec4};
 use nalgebra::{Matrix4, Vector4};
 
 /// trace Q above this (GDOP > 1e6) is RankDeficient: G^T G is formed in
@@ -67,9 +67,22 @@ fn dop_of(e: impl Iterator<Item = [f64; 3]>) -> Result<Dop, Status> {
 }
 
 /// DOPs at `event` from the emission events E_A (lines of sight to the
-/// emission points).
+/// emission points): `dop_from_events`, the differences E_A - x in lanes
+/// (`spacetime::differences_hi`, the same bits).
 pub fn dop(event: &Vec4, emissions: &[Vec4]) -> Result<Dop, Status> {
-    dop_from_events(event, emissions.iter().copied())
+    if !is_finite(event) || !emissions.iter().all(is_finite) {
+        return Err(Status::NotFinite);
+    }
+    let mut d = Vec::with_capacity(emissions.len());
+    differences_hi(emissions, event, &mut d);
+    dop_of(d.iter().map(direction))
+}
+
+/// The unit vector of the spatial part of d = E_A - x (float64).
+#[inline]
+fn direction(d: &[f64; 4]) -> [f64; 3] {
+    let r = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
+    [d[1] / r, d[2] / r, d[3] / r]
 }
 
 /// `dop` of the emission events as they come (e.g. float64 points read in
@@ -78,11 +91,7 @@ pub fn dop_from_events(event: &Vec4, emissions: impl Iterator<Item = Vec4> + Clo
     if !is_finite(event) || !emissions.clone().all(|ga| is_finite(&ga)) {
         return Err(Status::NotFinite);
     }
-    dop_of(emissions.map(|ga| {
-        let d = sub(&ga, event).map(|c| c.hi);
-        let r = (d[1] * d[1] + d[2] * d[2] + d[3] * d[3]).sqrt();
-        [d[1] / r, d[2] / r, d[3] / r]
-    }))
+    dop_of(emissions.map(|ga| direction(&sub(&ga, event).map(|c| c.hi))))
 }
 
 /// Emission events of `lines` at proper times `tau`, then `dop`.

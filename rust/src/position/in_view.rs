@@ -17,7 +17,7 @@
 //! and thread count.
 
 use super::batch::delta;
-use super::dop::{dop_from_events, Dop};
+use super::dop::{dop, Dop};
 use super::lanes::{emission_times_of, GROUP};
 use super::least_squares::locate_lsq_from;
 use super::status::Status;
@@ -121,7 +121,7 @@ pub fn all_in_view_batch(
             if let Some(s) = s.filter(|_| v) {
                 lines.push(*l);
                 taus.push(s.tau);
-                points.push(s.point);
+                points.push(s.point.map(DD::from_f64));
             }
         }
         let n_visible = lines.len();
@@ -131,8 +131,7 @@ pub fn all_in_view_batch(
             continue;
         }
         let fix = locate_lsq_from(&lines, &taus, &RootRule::Nearest(events[u]));
-        let g = points.iter().map(|p| p.map(DD::from_f64));
-        let gdop = dop_from_events(&events[u], g).map_or(f64::NAN, |d: Dop| d.gdop);
+        let gdop = dop(&events[u], &points).map_or(f64::NAN, |d: Dop| d.gdop);
         let (delta_d_m, delta_t_m) = offsets(&fix.event, &events[u]);
         out.push(InViewFix { visible: vis, n_visible, delta_d_m, delta_t_m, status: fix.status, gdop });
     }
