@@ -652,13 +652,16 @@ def test_local_cluster_workers_keep_glibc_malloc_defaults_and_get_the_rust_threa
     assert os.environ["MALLOC_TRIM_THRESHOLD_"] == "65536"  # this process's environment given back
 
 
-def test_local_cluster_runs_dasks_periodic_callbacks_at_the_quiet_intervals_unless_the_user_set_them():
+def test_local_cluster_runs_dasks_periodic_callbacks_at_the_quiet_intervals_unless_the_user_set_them(monkeypatch):
     # oracle: the callback periods (ms) that the scheduler, the nanny and the worker process themselves
-    # hold; the user's own setting (the tick here) wins over ours
+    # hold; the user's own settings win over ours: the tick set at run time, the system monitor set to
+    # Dask's default in the environment
     import dask
     from distributed import Client
 
-    from rps_rs.sweep.runner import QUIET_INTERVALS, local_cluster
+    from rps_rs.sweep.runner import QUIET_INTERVALS, _quiet_intervals, local_cluster
+
+    monkeypatch.setenv("DASK_DISTRIBUTED__ADMIN__SYSTEM_MONITOR__INTERVAL", "500ms")
 
     def ms(key):
         return dask.utils.parse_timedelta(QUIET_INTERVALS[key], default="ms") * 1000
@@ -672,7 +675,11 @@ def test_local_cluster_runs_dasks_periodic_callbacks_at_the_quiet_intervals_unle
             lambda dask_worker: {k: v.callback_time for k, v in dask_worker.periodic_callbacks.items()}
         ).values()
     assert sched["tick"] == nanny["tick"] == worker["tick"] == 40
-    assert sched["monitor"] == ms("distributed.admin.system-monitor.interval")
+    assert sched["monitor"] == 500  # the user's, though Dask's default too
     assert nanny["memory_monitor"] == worker["memory_monitor"] == ms("distributed.worker.memory.monitor-interval")
     assert worker["profile"] == ms("distributed.worker.profile.interval")
     assert dask.config.get("distributed.admin.system-monitor.interval") == "500ms"  # this process's config as it was
+    monkeypatch.delenv("DASK_DISTRIBUTED__ADMIN__SYSTEM_MONITOR__INTERVAL")
+    assert _quiet_intervals() == QUIET_INTERVALS  # nothing set: all ours
+    with dask.config.set({"distributed.admin.tick.limit": "200ms"}):  # a lag limit of the user's: the tick left alone
+        assert "distributed.admin.tick.interval" not in _quiet_intervals()

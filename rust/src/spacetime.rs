@@ -46,31 +46,33 @@ pub fn sub(a: &Vec4, b: &Vec4) -> Vec4 {
 }
 
 /// `sub(e, origin)` rounded to float64 (each component's hi) for every e
-/// of `events`, into `out`: the four components of a difference in AVX2
+/// of `events`, into `out` (as long as `events`): the four components of a difference in AVX2
 /// lanes where the CPU has AVX2 and FMA, each lane `sub`'s operations
 /// (`dd::simd4::add` of the negated origin, a non-finite lane then as
 /// `sub`'s fallback), so the same bits as the scalar loop.
-pub fn differences_hi(events: &[Vec4], origin: &Vec4, out: &mut Vec<[f64; 4]>) {
-    out.clear();
+pub fn differences_hi(events: &[Vec4], origin: &Vec4, out: &mut [[f64; 4]]) {
+    debug_assert_eq!(events.len(), out.len(), "one output row per event");
     #[cfg(target_arch = "x86_64")]
     if crate::dd::cpu::has_avx2_fma() {
         // SAFETY: the CPU has AVX2 and FMA (checked just above).
         return unsafe { differences_hi_avx2(events, origin, out) };
     }
-    out.extend(events.iter().map(|e| sub(e, origin).map(|c| c.hi)));
+    for (o, e) in out.iter_mut().zip(events) {
+        *o = sub(e, origin).map(|c| c.hi);
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn differences_hi_avx2(events: &[Vec4], origin: &Vec4, out: &mut Vec<[f64; 4]>) {
+unsafe fn differences_hi_avx2(events: &[Vec4], origin: &Vec4, out: &mut [[f64; 4]]) {
     use crate::dd::simd4::{add, load, store};
     let minus = origin.map(|c| -c);
     let o = load(minus.as_ptr() as *const f64);
-    for e in events {
+    for (row, e) in out.iter_mut().zip(events) {
         let mut d = [DD::ZERO; 4];
         store(add(load(e.as_ptr() as *const f64), o), d.as_mut_ptr() as *mut f64);
         // `add_dd`'s `finish`: a non-finite sum is the float64 sum of the hi parts
-        out.push(std::array::from_fn(|k| if d[k].hi.is_finite() { d[k].hi } else { e[k].hi + minus[k].hi }));
+        *row = std::array::from_fn(|k| if d[k].hi.is_finite() { d[k].hi } else { e[k].hi + minus[k].hi });
     }
 }
 
@@ -235,7 +237,7 @@ mod tests {
         let big: Vec4 = [DD::from_f64(-f64::MAX), DD::from_f64(f64::NEG_INFINITY), DD::ZERO, DD::from_f64(f64::NAN)];
         let bits = |v: &[[f64; 4]]| -> Vec<u64> { v.iter().flatten().map(|x| x.to_bits()).collect() };
         for origin in [o, big] {
-            let mut out = vec![];
+            let mut out = vec![[0.0; 4]; events.len()];
             differences_hi(&events, &origin, &mut out);
             let want: Vec<[f64; 4]> = events.iter().map(|e| sub(e, &origin).map(|c| c.hi)).collect();
             // NaN payloads and signs aside (unspecified in Rust), the bits agree

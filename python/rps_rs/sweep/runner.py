@@ -149,26 +149,41 @@ def _dashboard_available() -> bool:
 
 _TRIM = "MALLOC_TRIM_THRESHOLD_"
 _ENVIRON_LOCK = threading.Lock()
-#: Dask's periodic callbacks in a LocalCluster we start, where the user's config leaves Dask's default
-#: (default in the comment). An idle 2-worker cluster spent 110-120 ms of CPU per second on them
-#: (the driver ~45: its scheduler's and nannies' ticks, memory monitors and system monitor; each worker
-#: ~35), these intervals 25-35 ms per second: ~4 % of a 2-core machine that the maps get back. They
-#: only set how often Dask looks (event-loop lag warnings, the dashboard's profile and system plots,
-#: the memory limits' checks); no result depends on them.
+#: Dask's periodic callbacks in a LocalCluster we start, where the user has not set them (default in the
+#: comment). An idle 2-worker cluster spent 110-120 ms of CPU per second on them (the driver ~45: its
+#: scheduler's and nannies' ticks, memory monitors and system monitor; each worker ~35), these intervals
+#: 25-35 ms per second: ~4 % of a 2-core machine that the maps get back. They set how often Dask looks
+#: (event-loop lag warnings, the dashboard's profile and system plots, the memory limits' checks: a worker
+#: over its pause or terminate threshold is seen within 0.5 s instead of 0.1 s); no result depends on them.
 QUIET_INTERVALS = {
     "distributed.admin.tick.interval": "500ms",  # 20ms: measures event-loop lag (warns past tick.limit, 3 s)
     "distributed.admin.system-monitor.interval": "2s",  # 500ms: CPU, memory, network for the dashboard
     "distributed.worker.profile.interval": "100ms",  # 10ms: the statistical profiler's samples
     "distributed.worker.memory.monitor-interval": "500ms",  # 100ms: worker and nanny memory checks
 }
+_TICK, _TICK_LIMIT = "distributed.admin.tick.interval", "distributed.admin.tick.limit"
 
 
 def _quiet_intervals() -> dict:
-    """:data:`QUIET_INTERVALS` for the keys the user's Dask config leaves at Dask's own default."""
+    """:data:`QUIET_INTERVALS` for the keys the user has not set: absent from their Dask config files and
+    ``DASK_*`` environment variables, and at Dask's default now (a ``dask.config.set`` to another value
+    counts as set; one to the default value itself cannot be told apart). The tick is left alone when the
+    user set its lag limit (a limit below 500 ms would warn on every tick)."""
     import dask
 
     defaults = dask.config.merge(*dask.config.defaults)
-    return {k: v for k, v in QUIET_INTERVALS.items() if dask.config.get(k) == dask.config.get(k, config=defaults)}
+    users = dask.config.collect()  # the user's files and environment, without Dask's defaults
+    missing = object()
+
+    def untouched(key: str) -> bool:
+        return dask.config.get(key, config=users, default=missing) is missing and dask.config.get(
+            key
+        ) == dask.config.get(key, config=defaults)
+
+    chosen = {k: v for k, v in QUIET_INTERVALS.items() if untouched(k)}
+    if not untouched(_TICK_LIMIT):
+        chosen.pop(_TICK, None)
+    return chosen
 
 
 def local_cluster(
@@ -189,7 +204,8 @@ def local_cluster(
     speed can differ, never a result.
 
     Dask's periodic callbacks run at :data:`QUIET_INTERVALS` in this cluster's scheduler, nannies and
-    workers, unless the user's Dask config sets them."""
+    workers, unless the user's Dask config sets them (:func:`_quiet_intervals`); workers added later by
+    scaling the cluster run at the user's intervals."""
 
     threads = max(1, (os.cpu_count() or 1) // workers) if rust_threads is None else rust_threads
     with _ENVIRON_LOCK:  # two clusters started at once must not restore the variable under each other
@@ -500,7 +516,7 @@ class _Run:
         """:func:`_task_slots`, asked again once :data:`SLOTS_TTL_S` have passed (workers that join or leave
         mid-run change the window within that time)."""
         slots, asked = self._slots
-        if time.monotonic() - asked >= SLOTS_TTL_S:
+        if slots == 0 or time.monotonic() - asked >= SLOTS_TTL_S:  # no worker yet: ask until one joins
             self._slots = slots, asked = _task_slots(self.client), time.monotonic()
         return slots
 

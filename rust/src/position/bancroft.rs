@@ -52,7 +52,7 @@ pub struct Rows {
 impl Rows {
     pub fn new(g: &[Vec4]) -> Rows {
         let Some(g0) = g.first() else { return Rows { o: [DD::NAN; 4], h: vec![] } };
-        let mut e = Vec::with_capacity(g.len());
+        let mut e = vec![[0.0; 4]; g.len()];
         differences_hi(g, g0, &mut e);
         let n = e.len() as f64;
         let c: [f64; 4] = std::array::from_fn(|k| e.iter().map(|ea| ea[k]).sum::<f64>() / n);

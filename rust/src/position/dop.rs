@@ -73,8 +73,15 @@ pub fn dop(event: &Vec4, emissions: &[Vec4]) -> Result<Dop, Status> {
     if !is_finite(event) || !emissions.iter().all(is_finite) {
         return Err(Status::NotFinite);
     }
-    let mut d = Vec::with_capacity(emissions.len());
-    differences_hi(emissions, event, &mut d);
+    // on the stack for the usual counts (no allocation per receiver or candidate)
+    let (mut small, mut large) = ([[0.0; 4]; 32], Vec::new());
+    let d = if emissions.len() <= small.len() {
+        &mut small[..emissions.len()]
+    } else {
+        large.resize(emissions.len(), [0.0; 4]);
+        &mut large[..]
+    };
+    differences_hi(emissions, event, d);
     dop_of(d.iter().map(direction))
 }
 

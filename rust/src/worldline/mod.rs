@@ -127,27 +127,22 @@ pub fn check_span(tau: DD, span: (DD, DD)) -> Result<(), EvalError> {
     Ok(())
 }
 
-/// `lines[k].position(taus[k])` for every k, in order, into `out`: the
-/// positions-table chains among them four at a time
-/// (`positions_table::eval_four`, the same bits), the rest one by one. The
-/// first failure in order is returned, as a loop of `position` would (a
+/// `lines[k].position(taus[k])` for every k (the shorter list's length),
+/// in order, into `out`: the positions-table chains among them four at a
+/// time (`positions_table::eval_four`, the same bits), the rest one by one.
+/// The first failure in order is returned, as a loop of `position` would (a
 /// chain cannot fail: its line is inside its span).
 pub fn positions_of(lines: &[&dyn WorldLine], taus: &[DD], out: &mut Vec<Vec4>) -> Result<(), EvalError> {
-    assert_eq!(lines.len(), taus.len(), "one proper time per line");
+    debug_assert_eq!(lines.len(), taus.len(), "one proper time per line");
     out.clear();
-    out.resize(lines.len(), [DD::ZERO; 4]);
+    out.resize(lines.len().min(taus.len()), [DD::ZERO; 4]);
     // up to four chains (index, chain); a group's first fills the spare lanes
     let mut group: Option<[(usize, positions_table::Chain<'_>); 4]> = None;
     let mut held = 0;
     let flush = |group: &[(usize, positions_table::Chain<'_>); 4], held: usize, out: &mut [Vec4]| {
-        let rows = positions_table::eval_four(&group.map(|(_, c)| c));
-        for (&(k, _), row) in group[..held].iter().zip(rows) {
-            out[k] = match row {
-                Some(x) => x,
-                None => lines[k].position(taus[k])?,
-            };
+        for (&(k, _), row) in group[..held].iter().zip(positions_table::eval_four(&group.map(|(_, c)| c))) {
+            out[k] = row;
         }
-        Ok(())
     };
     for (k, (l, &t)) in lines.iter().zip(taus).enumerate() {
         let Some(c) = l.position_chain(t) else {
@@ -158,12 +153,12 @@ pub fn positions_of(lines: &[&dyn WorldLine], taus: &[DD], out: &mut Vec<Vec4>) 
         g[held] = (k, c);
         held += 1;
         if held == 4 {
-            flush(g, held, out)?;
+            flush(g, held, out);
             (group, held) = (None, 0);
         }
     }
-    match &group {
-        Some(g) => flush(g, held, out),
-        None => Ok(()),
+    if let Some(g) = &group {
+        flush(g, held, out);
     }
+    Ok(())
 }

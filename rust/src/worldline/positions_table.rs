@@ -214,17 +214,26 @@ pub struct Chain<'a> {
 /// Four chains evaluated together, in interleaved AVX2 chains where the
 /// CPU has AVX2 and FMA, so that one evaluation's dependent double-double
 /// steps overlap the others' (a single chain is latency bound). out[k] is
-/// `eval`'s geocentric position for chains[k], bit for bit (the same lane
-/// operations in the same order), or None where the CPU lacks AVX2 and FMA
-/// or a component is not finite (`eval` then handles it, with its scalar
-/// fallback).
-pub fn eval_four(chains: &[Chain<'_>; 4]) -> [Option<Row>; 4] {
+/// `eval`'s geocentric position for chains[k], bit for bit: the same lane
+/// operations in the same order, and where the CPU lacks AVX2 and FMA or a
+/// lane is not finite, `eval`'s own fallback (the FMA-dispatched scalar
+/// Horner).
+pub fn eval_four(chains: &[Chain<'_>; 4]) -> [Row; 4] {
     #[cfg(target_arch = "x86_64")]
-    if crate::dd::cpu::has_avx2_fma() {
+    let lanes = if crate::dd::cpu::has_avx2_fma() {
         // SAFETY: the CPU has AVX2 and FMA (checked just above).
-        return unsafe { horner_avx2_x4(chains) };
-    }
-    [None; 4]
+        unsafe { horner_avx2_x4(chains) }
+    } else {
+        [None; 4]
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let lanes: [Option<Row>; 4] = [None; 4];
+    std::array::from_fn(|k| {
+        lanes[k].unwrap_or_else(|| {
+            let Chain { a, nodes, theta } = chains[k];
+            fma_dispatch!(horner(a: &[Row] = a, nodes: &[DD; N] = nodes, theta: DD = theta) -> Row)
+        })
+    })
 }
 
 /// Four `horner_avx2` chains in one loop.
