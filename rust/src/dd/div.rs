@@ -25,20 +25,11 @@ pub fn div_f64(x: DD, y: f64) -> DD {
 /// DD / DD as used by the `/` operator: QD's long division (`div_dd_long`)
 /// with its last remainder formed in f64, as accurate (2.0u^2 max observed,
 /// against 4.8u^2 for Alg. 18 and 7.7u^2 for Alg. 17) and 1.3x faster; the
-/// comparison is in docs/design.md.
+/// comparison is in docs/design.md. Its body is `fma_path::div_dd_g`
+/// (the copy for kernels compiled with FMA shares it).
 #[inline(always)]
 pub fn div_dd(x: DD, y: DD) -> DD {
-    let q1 = x.hi / y.hi;
-    let r = add_dd(x, -mul_f64(y, q1));
-    let q2 = r.hi / y.hi;
-    // The last digit q3 ~ u^2 q1 needs only a few correct bits: its
-    // remainder r - q2*y is formed in f64 (r.hi - p is exact by Sterbenz).
-    let (p, e) = two_prod(q2, y.hi);
-    let r2 = (((r.hi - p) - e) + r.lo) - q2 * y.lo;
-    let q3 = r2 / y.hi;
-    let (h, l) = fast_two_sum(q1, q2);
-    let z = add_f64(DD { hi: h, lo: l }, q3);
-    finish(z.hi, z.lo, || x.hi / y.hi)
+    super::fma_path::div_dd_g::<false>(x, y)
 }
 
 /// DD / DD, Alg. 17 (DWDivDW2): relative error <= 15u^2 + 56u^3.

@@ -9,7 +9,7 @@
 //! `FMA = true` only inside FMA-enabled functions.
 
 use super::eft::{fast_two_sum, fma, two_prod};
-use super::ops::finish;
+use super::ops::{add_dd, add_f64, finish};
 use super::DD;
 
 /// a * b = p + e exactly: one FMA when `FMA`, else Dekker's TwoProd.
@@ -49,6 +49,23 @@ pub fn mul_f64_g<const FMA: bool>(x: DD, y: f64) -> DD {
         fast_two_sum(th, tl2)
     };
     finish(zh, zl, || x.hi * y)
+}
+
+/// `x / y` (DD / DD), the operator's division (`div::div_dd`, QD's long
+/// division with its last remainder formed in f64), the same bits.
+#[inline(always)]
+pub fn div_dd_g<const FMA: bool>(x: DD, y: DD) -> DD {
+    let q1 = x.hi / y.hi;
+    let r = add_dd(x, -mul_f64_g::<FMA>(y, q1));
+    let q2 = r.hi / y.hi;
+    // The last digit q3 ~ u^2 q1 needs only a few correct bits: its
+    // remainder r - q2*y is formed in f64 (r.hi - p is exact by Sterbenz).
+    let (p, e) = two_prod_g::<FMA>(q2, y.hi);
+    let r2 = (((r.hi - p) - e) + r.lo) - q2 * y.lo;
+    let q3 = r2 / y.hi;
+    let (h, l) = fast_two_sum(q1, q2);
+    let z = add_f64(DD { hi: h, lo: l }, q3);
+    finish(z.hi, z.lo, || x.hi / y.hi)
 }
 
 /// The run-time choice between a kernel's two copies: `f::<true>(args)`

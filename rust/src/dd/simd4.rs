@@ -81,6 +81,43 @@ pub unsafe fn mul(x: D4, y: D4) -> D4 {
     D4 { hi, lo }
 }
 
+/// x / y lane by lane: `fma_path::div_dd_g::<true>` without its `finish`
+/// steps (nor those of the products and sums inside it). Where every step
+/// is finite these do nothing, so a lane whose result is finite has the
+/// scalar bits: a non-finite step makes the result non-finite (the
+/// divisions are by y.hi, and y.hi = inf makes the first product NaN), and
+/// the caller then takes the scalar division for that lane.
+///
+/// # Safety
+///
+/// The CPU must have AVX2 and FMA (`cpu::has_avx2_fma()`); call it from a
+/// function compiled with `#[target_feature(enable = "avx2,fma")]`.
+#[inline(always)]
+pub unsafe fn div(x: D4, y: D4) -> D4 {
+    let q1 = _mm256_div_pd(x.hi, y.hi);
+    // -(y * q1) as `mul_f64_g::<true>` (the crate is built without the fma
+    // target feature: its second product and sums are the unfused ones)
+    let ch = _mm256_mul_pd(y.hi, q1);
+    let cl1 = _mm256_fmsub_pd(y.hi, q1, ch);
+    let cl2 = _mm256_mul_pd(y.lo, q1);
+    let (th, tl1) = fast_two_sum(ch, cl2);
+    let tl2 = _mm256_add_pd(tl1, cl1);
+    let (mh, ml) = fast_two_sum(th, tl2);
+    let minus = _mm256_set1_pd(-0.0);
+    let r = add(x, D4 { hi: _mm256_xor_pd(mh, minus), lo: _mm256_xor_pd(ml, minus) });
+    let q2 = _mm256_div_pd(r.hi, y.hi);
+    let p = _mm256_mul_pd(q2, y.hi);
+    let e = _mm256_fmsub_pd(q2, y.hi, p);
+    let r2 = _mm256_sub_pd(_mm256_add_pd(_mm256_sub_pd(_mm256_sub_pd(r.hi, p), e), r.lo), _mm256_mul_pd(q2, y.lo));
+    let q3 = _mm256_div_pd(r2, y.hi);
+    let (h, l) = fast_two_sum(q1, q2);
+    // `ops::add_f64` of (h, l) and q3
+    let (sh, sl) = two_sum(h, q3);
+    let v = _mm256_add_pd(l, sl);
+    let (hi, lo) = fast_two_sum(sh, v);
+    D4 { hi, lo }
+}
+
 /// The same double-double in all four lanes.
 ///
 /// # Safety
@@ -151,6 +188,71 @@ mod tests {
     #[target_feature(enable = "fma")]
     unsafe fn scalar_mul(x: DD, y: DD) -> DD {
         mul_dd_g::<true>(x, y)
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn lanes_div(x: [DD; 4], y: [DD; 4]) -> [DD; 4] {
+        let mut q = [DD::ZERO; 4];
+        store(div(load(x.as_ptr() as *const f64), load(y.as_ptr() as *const f64)), q.as_mut_ptr() as *mut f64);
+        q
+    }
+
+    #[target_feature(enable = "fma")]
+    unsafe fn scalar_div(x: DD, y: DD) -> DD {
+        crate::dd::fma_path::div_dd_g::<true>(x, y)
+    }
+
+    /// Oracle: the FMA copy of the `/` operator (itself the operator's bits
+    /// in 1e-280..1e290, where Dekker's splitting is exact), lane by lane:
+    /// the bits wherever the lane's quotient is finite,
+    /// over magnitudes 1e-20..1e20, exact and near-exact quotients, zeros,
+    /// infinities, NaN and overflowing quotients.
+    #[test]
+    fn division_lanes_have_the_operators_bits_where_finite() {
+        if !has_avx2_fma() {
+            return;
+        }
+        let mut s = 0.5772_f64;
+        let mut next = || {
+            s = (s * 3.7 + 0.123).fract();
+            DD::from_f64((s - 0.5) * 10f64.powi((s * 40.0) as i32 - 20)) / DD::from_f64(3.0 + s)
+        };
+        let special = [
+            DD::ZERO,
+            DD::ONE,
+            DD::from_f64(f64::INFINITY),
+            DD::from_f64(f64::NAN),
+            DD::from_f64(f64::MAX),
+            DD::from_f64(1e-300),
+        ];
+        let (mut finite, mut total) = (0, 0);
+        for i in 0..5000 {
+            let mut x: [DD; 4] = std::array::from_fn(|_| next());
+            let mut y: [DD; 4] = std::array::from_fn(|_| next());
+            if i % 5 == 0 {
+                x[2] = y[2] * DD::from_f64(3.0); // an exact quotient
+            }
+            if i % 11 == 0 {
+                x[i % 4] = special[i % special.len()];
+                y[(i + 1) % 4] = special[(i / 11) % special.len()];
+            }
+            // SAFETY: AVX2 and FMA checked above.
+            let q = unsafe { lanes_div(x, y) };
+            for k in 0..4 {
+                let want = unsafe { scalar_div(x[k], y[k]) };
+                // the operator (Dekker's TwoProd) agrees where its splitting neither overflows
+                // nor leaves the normal range
+                if [x[k].hi, y[k].hi, want.hi].iter().all(|v| *v == 0.0 || (1e-280..1e290).contains(&v.abs())) {
+                    assert_eq!(want.to_parts(), (x[k] / y[k]).to_parts(), "FMA copy lane {k}");
+                }
+                total += 1;
+                if q[k].hi.is_finite() {
+                    finite += 1;
+                    assert_eq!(q[k].to_parts(), want.to_parts(), "lane {k}: {:?} / {:?}", x[k], y[k]);
+                }
+            }
+        }
+        assert!(finite > total * 9 / 10, "{finite} of {total} lanes finite");
     }
 
     /// Oracle: the scalar operations (`+` and the FMA copy of the product),

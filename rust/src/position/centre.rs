@@ -13,7 +13,9 @@
 //! on the receivers benchmark (BENCHMARKS.md), 4 lanes take ~3% off the
 //! all-in-view cost against the scalar pass, 8 AVX-512 lanes nothing: the
 //! pass is a short dependent chain per group, and four narrower groups
-//! overlap better than two wide ones.
+//! overlap better than two wide ones. The float64 work at an offset
+//! (`Centre::at`, run at every Gauss–Newton step) takes the satellites 4 at
+//! a time in AVX2 lanes too, with the scalar operations in the scalar order.
 
 use super::bancroft::Rows;
 use crate::dd::cpu::{width, Width};
@@ -82,9 +84,21 @@ impl Centre {
     /// norms as (2 d_A . y + |y|^2) / (|d_A + y| + rho_A), so that its error
     /// is a few eps |y| (plus r_A(c)'s double-double error), and the unit
     /// vectors n_A = (d_A + y_vec) / |d_A + y_vec| of the Jacobian rows.
+    /// Four satellites at a time in AVX2 lanes where `width` allows lanes
+    /// (each lane the scalar operations in the scalar order: the same bits).
     pub(super) fn at(&self, y: &[f64; 4], r: &mut [f64], n: &mut [[f64; 3]]) {
+        #[cfg(target_arch = "x86_64")]
+        if width() != Width::Scalar {
+            // SAFETY: width() reports AVX2 + FMA on this CPU
+            return unsafe { x86::at_avx2(self, y, r, n) };
+        }
+        self.at_from(0, y, r, n);
+    }
+
+    /// `at` by the scalar code for the satellites from `first` on.
+    fn at_from(&self, first: usize, y: &[f64; 4], r: &mut [f64], n: &mut [[f64; 3]]) {
         let yy = y[1] * y[1] + y[2] * y[2] + y[3] * y[3];
-        for (a, (d, &rho)) in self.d.iter().zip(&self.rho).enumerate() {
+        for (a, (d, &rho)) in self.d.iter().zip(&self.rho).enumerate().skip(first) {
             let w = [d[0] + y[1], d[1] + y[2], d[2] + y[3]];
             let rw = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
             let dy = 2.0 * (d[0] * y[1] + d[1] * y[2] + d[2] * y[3]) + yy;
@@ -129,6 +143,47 @@ mod x86 {
     #[target_feature(enable = "avx2,fma")]
     pub unsafe fn pass_avx2(c: &Vec4, g: &[Vec4], out: PassOut<'_>) {
         pass::<F4>(c, g, out)
+    }
+
+    /// `Centre::at_from(0, ..)` four satellites at a time, the rest by it.
+    #[target_feature(enable = "avx2,fma")]
+    pub unsafe fn at_avx2(cen: &Centre, y: &[f64; 4], r: &mut [f64], n: &mut [[f64; 3]]) {
+        use std::arch::x86_64::*;
+        let (add, sub, mul, div) = (_mm256_add_pd, _mm256_sub_pd, _mm256_mul_pd, _mm256_div_pd);
+        let k = cen.d.len().min(cen.rho.len()).min(cen.r.len()).min(r.len()).min(n.len());
+        let yy = y[1] * y[1] + y[2] * y[2] + y[3] * y[3];
+        let [y0, y1, y2, y3] = y.map(|v| _mm256_set1_pd(v));
+        let (yyv, two, inf) = (_mm256_set1_pd(yy), _mm256_set1_pd(2.0), _mm256_set1_pd(f64::INFINITY));
+        let mut a = 0;
+        while a + 4 <= k {
+            let (d, rc) = (&cen.d[a..a + 4], &cen.r[a..a + 4]);
+            let col = |j: usize| _mm256_setr_pd(d[0][j], d[1][j], d[2][j], d[3][j]);
+            let (d0, d1, d2) = (col(0), col(1), col(2));
+            let rho = _mm256_loadu_pd(cen.rho.as_ptr().add(a));
+            let (w0, w1, w2) = (add(d0, y1), add(d1, y2), add(d2, y3));
+            let rw = _mm256_sqrt_pd(add(add(mul(w0, w0), mul(w1, w1)), mul(w2, w2)));
+            let dy = add(mul(two, add(add(mul(d0, y1), mul(d1, y2)), mul(d2, y3))), yyv);
+            let q = sub(y0, div(dy, add(rw, rho)));
+            // (r_A(c) + q).hi: `ops::add_f64` (two_sum, then fast_two_sum's sum), or
+            // `finish`'s plain r_A(c).hi + q where that sum is not finite
+            let rh = _mm256_setr_pd(rc[0].hi, rc[1].hi, rc[2].hi, rc[3].hi);
+            let rl = _mm256_setr_pd(rc[0].lo, rc[1].lo, rc[2].lo, rc[3].lo);
+            let s = add(rh, q);
+            let bb = sub(s, rh);
+            let e = add(sub(rh, sub(s, bb)), sub(q, bb));
+            let zh = add(s, add(rl, e));
+            let finite = _mm256_cmp_pd(_mm256_andnot_pd(_mm256_set1_pd(-0.0), zh), inf, _CMP_LT_OQ);
+            _mm256_storeu_pd(r.as_mut_ptr().add(a), _mm256_blendv_pd(s, zh, finite));
+            let (mut u0, mut u1, mut u2) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+            _mm256_storeu_pd(u0.as_mut_ptr(), div(w0, rw));
+            _mm256_storeu_pd(u1.as_mut_ptr(), div(w1, rw));
+            _mm256_storeu_pd(u2.as_mut_ptr(), div(w2, rw));
+            for i in 0..4 {
+                n[a + i] = [u0[i], u1[i], u2[i]];
+            }
+            a += 4;
+        }
+        cen.at_from(a, y, r, n);
     }
 
     /// Component k of up to 8 events, padded with the last one.
@@ -224,6 +279,47 @@ mod tests {
                 g[8][0] = DD::from_f64(f64::INFINITY);
             }
             check(&c, &g);
+        }
+    }
+
+    /// Oracle: the scalar `at_from(0, ..)`; `at` (four satellites at a time
+    /// in lanes where the CPU has them) must give its bits, NaN as any NaN,
+    /// for every count (partial groups), offsets from zero to 1e7 m and
+    /// non-finite terms (a satellite at the centre, NaN and infinite events).
+    #[test]
+    fn at_has_the_scalar_codes_bits() {
+        let mut s = 0.613_f64;
+        let mut next = move || {
+            s = (s * 3.7 + 0.123).fract();
+            s
+        };
+        let c: Vec4 =
+            [DD::from_f64(6.8e13) + 1e-4 / 3.0, DD::from_f64(6.4e6) / 3.0, DD::from_f64(-1.1e6), DD::ONE / 7.0];
+        let b = |v: f64| if v.is_nan() { f64::NAN.to_bits() } else { v.to_bits() };
+        for k in [1, 3, 4, 5, 8, 9, 15, 17, 48] {
+            let mut g: Vec<Vec4> = (0..k)
+                .map(|_| {
+                    let p = [3e7 * (2.0 * next() - 1.0), 3e7 * (2.0 * next() - 1.0), 3e7 * (2.0 * next() - 1.0)];
+                    [c[0] - 8e7 * next(), c[1] + p[0] / 3.0, c[2] + p[1] / 7.0, c[3] + p[2] / 11.0]
+                })
+                .collect();
+            if k >= 9 {
+                g[2] = c;
+                g[5][3] = DD::NAN;
+                g[8][0] = DD::from_f64(f64::INFINITY);
+            }
+            let cen = Centre::new(c, &g);
+            for scale in [0.0, 1e-9, 1e-3, 1.0, 1e3, 1e7] {
+                let y: [f64; 4] = std::array::from_fn(|_| scale * (2.0 * next() - 1.0));
+                let (mut r, mut n) = (vec![0.0; k], vec![[0.0; 3]; k]);
+                let (mut r0, mut n0) = (vec![0.0; k], vec![[0.0; 3]; k]);
+                cen.at(&y, &mut r, &mut n);
+                cen.at_from(0, &y, &mut r0, &mut n0);
+                for a in 0..k {
+                    assert_eq!(b(r[a]), b(r0[a]), "k {k} y {y:?} satellite {a}: r");
+                    assert_eq!(n[a].map(b), n0[a].map(b), "k {k} y {y:?} satellite {a}: n");
+                }
+            }
         }
     }
 

@@ -20,7 +20,7 @@
 //! differences are taken of y - y_i, so their rounding is relative to the
 //! change over the step, not to |t| ~ 1e13 m.
 
-use crate::dd::fma_path::{fma_dispatch, mul_dd_g};
+use crate::dd::fma_path::{div_dd_g, fma_dispatch, mul_dd_g};
 use crate::dd::DD;
 use crate::rk::step_containing;
 use crate::rk::Solution;
@@ -154,8 +154,8 @@ impl SatPositions {
     /// `eval` by the plain (no FMA, no AVX2) copy, for the tests' comparison.
     #[cfg(test)]
     pub(crate) fn eval_plain(&self, tau: DD) -> Option<(Row, bool)> {
-        let (a, geo, theta) = self.step_at(tau)?;
-        Some((theta.map_or(a[0], |th| horner::<false>(a, &self.nodes, th)), geo))
+        let (a, geo, frac) = self.step_at(tau)?;
+        Some((frac.map_or(a[0], |(num, den)| horner::<false>(a, &self.nodes, num / den)), geo))
     }
 
     /// Per accepted step: (start tau, end tau, holds geocentric positions).
@@ -169,8 +169,8 @@ impl SatPositions {
     /// lanes where the CPU has AVX2 and FMA, else with TwoProd by FMA where
     /// it has FMA, else plain.
     pub fn eval(&self, tau: DD) -> Option<(Row, bool)> {
-        let (a, geo, theta) = self.step_at(tau)?;
-        let Some(theta) = theta else { return Some((a[0], geo)) };
+        let (a, geo, frac) = self.step_at(tau)?;
+        let Some(theta) = frac.map(theta_of) else { return Some((a[0], geo)) };
         #[cfg(target_arch = "x86_64")]
         if crate::dd::cpu::has_avx2_fma() {
             // SAFETY: the CPU has AVX2 and FMA (checked just above).
@@ -188,19 +188,29 @@ impl SatPositions {
     /// subtraction, handles those). `eval_chains` runs several at once.
     pub fn chain_at(&self, tau: DD) -> Option<Chain<'_>> {
         match self.step_at(tau)? {
-            (a, true, Some(theta)) => Some(Chain { a, nodes: &self.nodes, theta }),
+            (a, true, Some((num, den))) => Some(Chain { a, nodes: &self.nodes, num, den }),
             _ => None,
         }
     }
 
-    /// The step's coefficients, its kind, and theta = (tau - tau_i)/h (None
-    /// when tau is the step's start, whose state is stored exactly).
-    fn step_at(&self, tau: DD) -> Option<(&[Row], bool, Option<DD>)> {
+    /// The step's coefficients, its kind, and theta = (tau - tau_i)/h as the
+    /// pair (tau - tau_i, h), not yet divided (None when tau is the step's
+    /// start, whose state is stored exactly).
+    fn step_at(&self, tau: DD) -> Option<(&[Row], bool, Option<Fraction>)> {
         let i = step_containing(&self.times, tau)?;
         let a = &self.coef[i * N..(i + 1) * N];
-        let theta = (tau != self.times[i]).then(|| (tau - self.times[i]) / (self.times[i + 1] - self.times[i]));
-        Some((a, self.geocentric[i], theta))
+        let (t0, t1) = (self.times[i], self.times[i + 1]);
+        Some((a, self.geocentric[i], (tau != t0).then(|| (tau - t0, t1 - t0))))
     }
+}
+
+/// theta = (tau - tau_i) / h as the pair (tau - tau_i, h), not yet divided.
+type Fraction = (DD, DD);
+
+/// theta = (tau - tau_i) / h from `step_at`'s pair, the operator's bits
+/// (its division's TwoProds by FMA where the CPU has it).
+fn theta_of((num, den): Fraction) -> DD {
+    fma_dispatch!(div_dd_g(num: DD = num, den: DD = den) -> DD)
 }
 
 /// One geocentric evaluation of `eval`, located but not run (`chain_at`).
@@ -208,16 +218,19 @@ impl SatPositions {
 pub struct Chain<'a> {
     a: &'a [Row],
     nodes: &'a [DD; N],
-    theta: DD,
+    /// theta = num / den
+    num: DD,
+    den: DD,
 }
 
 /// Four chains evaluated together, in interleaved AVX2 chains where the
 /// CPU has AVX2 and FMA, so that one evaluation's dependent double-double
-/// steps overlap the others' (a single chain is latency bound). out[k] is
-/// `eval`'s geocentric position for chains[k], bit for bit: the same lane
+/// steps overlap the others' (a single chain is latency bound), their
+/// four theta divisions in one lane division. out[k] is `eval`'s
+/// geocentric position for chains[k], bit for bit: the same lane
 /// operations in the same order, and where the CPU lacks AVX2 and FMA or a
 /// lane is not finite, `eval`'s own fallback (the FMA-dispatched scalar
-/// Horner).
+/// division and Horner).
 pub fn eval_four(chains: &[Chain<'_>; 4]) -> [Row; 4] {
     #[cfg(target_arch = "x86_64")]
     let lanes = if crate::dd::cpu::has_avx2_fma() {
@@ -230,7 +243,8 @@ pub fn eval_four(chains: &[Chain<'_>; 4]) -> [Row; 4] {
     let lanes: [Option<Row>; 4] = [None; 4];
     std::array::from_fn(|k| {
         lanes[k].unwrap_or_else(|| {
-            let Chain { a, nodes, theta } = chains[k];
+            let Chain { a, nodes, num, den } = chains[k];
+            let theta = theta_of((num, den));
             fma_dispatch!(horner(a: &[Row] = a, nodes: &[DD; N] = nodes, theta: DD = theta) -> Row)
         })
     })
@@ -240,23 +254,55 @@ pub fn eval_four(chains: &[Chain<'_>; 4]) -> [Row; 4] {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn horner_avx2_x4(c: &[Chain<'_>; 4]) -> [Option<Row>; 4] {
-    use crate::dd::simd4::{add, all_finite, load, mul, splat, store};
+    use crate::dd::simd4::{add, all_finite, div, load, mul, store};
     let at = |k: usize, j: usize| c[k].a[j].as_ptr() as *const f64;
     let mut p = [load(at(0, N - 1)), load(at(1, N - 1)), load(at(2, N - 1)), load(at(3, N - 1))];
+    // chain k in lane k. theta by the lane division: the scalar bits where
+    // finite; a non-finite theta makes the chain's row non-finite, which
+    // `eval_four` then recomputes by the scalar code
+    let theta = div(across(c[0].num, c[1].num, c[2].num, c[3].num), across(c[0].den, c[1].den, c[2].den, c[3].den));
+    // the four theta - nodes[j] in one lane addition (`sub`'s operations;
+    // theta and the nodes lie in [0, 1], so `sub`'s non-finite fallback
+    // never applies)
     for j in (1..N - 1).rev() {
+        let w = add(theta, across(-c[0].nodes[j], -c[1].nodes[j], -c[2].nodes[j], -c[3].nodes[j]));
+        // lane k of w broadcast to the four components of chain k
+        let ws = broadcasts(w);
         for (k, pk) in p.iter_mut().enumerate() {
-            let w = c[k].theta - c[k].nodes[j];
-            *pk = add(load(at(k, j)), mul(splat(w.hi, w.lo), *pk));
+            *pk = add(load(at(k, j)), mul(ws[k], *pk));
         }
     }
+    let thetas = broadcasts(theta);
     std::array::from_fn(|k| {
-        let r = add(load(at(k, 0)), mul(splat(c[k].theta.hi, c[k].theta.lo), p[k]));
+        let r = add(load(at(k, 0)), mul(thetas[k], p[k]));
         all_finite(r).then(|| {
             let mut out = [DD::ZERO; COMPONENTS];
             store(r, out.as_mut_ptr() as *mut f64);
             out
         })
     })
+}
+
+/// Four double-doubles, one per lane (lane k = the k-th).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn across(v0: DD, v1: DD, v2: DD, v3: DD) -> crate::dd::simd4::D4 {
+    use std::arch::x86_64::_mm256_setr_pd as setr;
+    crate::dd::simd4::D4 { hi: setr(v0.hi, v1.hi, v2.hi, v3.hi), lo: setr(v0.lo, v1.lo, v2.lo, v3.lo) }
+}
+
+/// Lane k of `w` in all four lanes, for k = 0..3.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn broadcasts(w: crate::dd::simd4::D4) -> [crate::dd::simd4::D4; 4] {
+    use crate::dd::simd4::D4;
+    use std::arch::x86_64::_mm256_permute4x64_pd as lane;
+    [
+        D4 { hi: lane::<0b00_00_00_00>(w.hi), lo: lane::<0b00_00_00_00>(w.lo) },
+        D4 { hi: lane::<0b01_01_01_01>(w.hi), lo: lane::<0b01_01_01_01>(w.lo) },
+        D4 { hi: lane::<0b10_10_10_10>(w.hi), lo: lane::<0b10_10_10_10>(w.lo) },
+        D4 { hi: lane::<0b11_11_11_11>(w.hi), lo: lane::<0b11_11_11_11>(w.lo) },
+    ]
 }
 
 /// The Newton form at theta, the components' chains interleaved.
