@@ -1,4 +1,4 @@
-//! The double-double products with TwoProd as one fused multiply-add, for
+//! The double-double products (and the DD / DD division) with TwoProd as one fused multiply-add, for
 //! kernels compiled twice: a plain copy and one inside
 //! `#[target_feature(enable = "fma")]`, chosen at run time by
 //! `cpu::has_fma` (`fma_dispatch!`, used by `rk/lincomb.rs`, the geodesic

@@ -1,6 +1,6 @@
 //! Four double-doubles at once in AVX2 registers, for kernels that run the
-//! same chain on four independent components (the satellite's (t, x, y, z)
-//! in the positions table). Each lane performs exactly the IEEE operations
+//! same chain on four independent values (the satellite's (t, x, y, z)
+//! in the positions table, or four chains' theta). Each lane performs exactly the IEEE operations
 //! of the scalar `fma_path` copies, in the same order, so the lanes give
 //! the scalar bits; callers check the results for non-finite values (the
 //! scalar operations' `finish` step) and fall back to the scalar path then.
@@ -95,14 +95,18 @@ pub unsafe fn mul(x: D4, y: D4) -> D4 {
 #[inline(always)]
 pub unsafe fn div(x: D4, y: D4) -> D4 {
     let q1 = _mm256_div_pd(x.hi, y.hi);
-    // -(y * q1) as `mul_f64_g::<true>` (the crate is built without the fma
-    // target feature: its second product and sums are the unfused ones)
+    // -(y * q1) as `mul_f64_g::<true>`, whose form the build's target
+    // features choose (Alg. 9 with the crate built for FMA, else Alg. 7)
     let ch = _mm256_mul_pd(y.hi, q1);
     let cl1 = _mm256_fmsub_pd(y.hi, q1, ch);
-    let cl2 = _mm256_mul_pd(y.lo, q1);
-    let (th, tl1) = fast_two_sum(ch, cl2);
-    let tl2 = _mm256_add_pd(tl1, cl1);
-    let (mh, ml) = fast_two_sum(th, tl2);
+    #[cfg(target_feature = "fma")]
+    let (mh, ml) = fast_two_sum(ch, fma_like(y.lo, q1, cl1));
+    #[cfg(not(target_feature = "fma"))]
+    let (mh, ml) = {
+        let cl2 = _mm256_mul_pd(y.lo, q1);
+        let (th, tl1) = fast_two_sum(ch, cl2);
+        fast_two_sum(th, _mm256_add_pd(tl1, cl1))
+    };
     let minus = _mm256_set1_pd(-0.0);
     let r = add(x, D4 { hi: _mm256_xor_pd(mh, minus), lo: _mm256_xor_pd(ml, minus) });
     let q2 = _mm256_div_pd(r.hi, y.hi);

@@ -185,7 +185,7 @@ impl SatPositions {
     /// The evaluation at tau as `eval` would run it, when it is the common
     /// case: tau inside a step that holds geocentric positions, not at the
     /// step's start (None otherwise: `eval` itself, or the caller's Earth
-    /// subtraction, handles those). `eval_chains` runs several at once.
+    /// subtraction, handles those). `eval_four` runs four at once.
     pub fn chain_at(&self, tau: DD) -> Option<Chain<'_>> {
         match self.step_at(tau)? {
             (a, true, Some((num, den))) => Some(Chain { a, nodes: &self.nodes, num, den }),
@@ -207,8 +207,10 @@ impl SatPositions {
 /// theta = (tau - tau_i) / h as the pair (tau - tau_i, h), not yet divided.
 type Fraction = (DD, DD);
 
-/// theta = (tau - tau_i) / h from `step_at`'s pair, the operator's bits
-/// (its division's TwoProds by FMA where the CPU has it).
+/// theta = (tau - tau_i) / h from `step_at`'s pair, its division's
+/// TwoProds by FMA where the CPU has it: the `/` operator's bits wherever
+/// Dekker's TwoProd there is exact (operands and quotient in
+/// 1e-280..1e290, or zero).
 fn theta_of((num, den): Fraction) -> DD {
     fma_dispatch!(div_dd_g(num: DD = num, den: DD = den) -> DD)
 }
@@ -262,8 +264,8 @@ unsafe fn horner_avx2_x4(c: &[Chain<'_>; 4]) -> [Option<Row>; 4] {
     // `eval_four` then recomputes by the scalar code
     let theta = div(across(c[0].num, c[1].num, c[2].num, c[3].num), across(c[0].den, c[1].den, c[2].den, c[3].den));
     // the four theta - nodes[j] in one lane addition (`sub`'s operations;
-    // theta and the nodes lie in [0, 1], so `sub`'s non-finite fallback
-    // never applies)
+    // a finite theta and the nodes lie in [0, 1], so `sub`'s non-finite
+    // fallback never applies; a non-finite theta makes its row non-finite)
     for j in (1..N - 1).rev() {
         let w = add(theta, across(-c[0].nodes[j], -c[1].nodes[j], -c[2].nodes[j], -c[3].nodes[j]));
         // lane k of w broadcast to the four components of chain k
