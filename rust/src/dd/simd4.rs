@@ -180,6 +180,15 @@ mod tests {
     use crate::dd::fma_path::mul_dd_g;
     use crate::dd::DD;
 
+    /// Reproducible operands from `seed`: magnitudes 1e-20..1e20, both
+    /// signs, low parts of full width.
+    fn operands(mut s: f64) -> impl FnMut() -> DD {
+        move || {
+            s = (s * 3.7 + 0.123).fract();
+            DD::from_f64((s - 0.5) * 10f64.powi((s * 40.0) as i32 - 20)) / DD::from_f64(3.0 + s)
+        }
+    }
+
     #[target_feature(enable = "avx2,fma")]
     unsafe fn lanes(x: [DD; 4], y: [DD; 4]) -> ([DD; 4], [DD; 4]) {
         let (a, b) = (load(x.as_ptr() as *const f64), load(y.as_ptr() as *const f64));
@@ -216,11 +225,7 @@ mod tests {
         if !has_avx2_fma() {
             return;
         }
-        let mut s = 0.5772_f64;
-        let mut next = || {
-            s = (s * 3.7 + 0.123).fract();
-            DD::from_f64((s - 0.5) * 10f64.powi((s * 40.0) as i32 - 20)) / DD::from_f64(3.0 + s)
-        };
+        let mut next = operands(0.5772);
         let special = [
             DD::ZERO,
             DD::ONE,
@@ -267,11 +272,7 @@ mod tests {
         if !has_avx2_fma() {
             return;
         }
-        let mut s = 0.2718_f64;
-        let mut next = || {
-            s = (s * 3.7 + 0.123).fract();
-            DD::from_f64((s - 0.5) * 10f64.powi((s * 40.0) as i32 - 20)) / DD::from_f64(3.0 + s)
-        };
+        let mut next = operands(0.2718);
         for i in 0..5000 {
             let x: [DD; 4] = std::array::from_fn(|_| next());
             let mut y: [DD; 4] = std::array::from_fn(|_| next());

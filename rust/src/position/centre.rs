@@ -254,31 +254,46 @@ mod tests {
         }
     }
 
+    /// A centre at GNSS scales, some components with low parts of full width.
+    fn centre() -> Vec4 {
+        [DD::from_f64(6.8e13) + 1e-4 / 3.0, DD::from_f64(6.4e6) / 3.0, DD::from_f64(-1.1e6), DD::ONE / 7.0]
+    }
+
+    /// A reproducible sequence in [0, 1) from `seed`.
+    fn uniform(mut s: f64) -> impl FnMut() -> f64 {
+        move || {
+            s = (s * 3.7 + 0.123).fract();
+            s
+        }
+    }
+
+    /// `n` emission events within ~3e7 m and 8e7 m of light time of
+    /// `centre()`; from 9 on, one at the centre itself (norm 0), one with a
+    /// NaN and one with an infinite component.
+    fn satellites(n: usize, next: &mut impl FnMut() -> f64) -> Vec<Vec4> {
+        let c = centre();
+        let mut g: Vec<Vec4> = (0..n)
+            .map(|_| {
+                let p = [3e7 * (2.0 * next() - 1.0), 3e7 * (2.0 * next() - 1.0), 3e7 * (2.0 * next() - 1.0)];
+                [c[0] - 8e7 * next(), c[1] + p[0] / 3.0, c[2] + p[1] / 7.0, c[3] + p[2] / 11.0]
+            })
+            .collect();
+        if n >= 9 {
+            g[2] = c;
+            g[7][3] = DD::NAN;
+            g[8][0] = DD::from_f64(f64::INFINITY);
+        }
+        g
+    }
+
     /// Oracle: the scalar `term` per satellite (`check`), for any number of
     /// satellites (partial groups), GNSS distances, a satellite at the
     /// centre itself (norm 0) and non-finite events.
     #[test]
     fn lanes_have_the_scalar_terms_bits() {
-        let mut s = 0.427_f64;
-        let mut next = move || {
-            s = (s * 3.7 + 0.123).fract();
-            s
-        };
-        let c: Vec4 =
-            [DD::from_f64(6.8e13) + 1e-4 / 3.0, DD::from_f64(6.4e6) / 3.0, DD::from_f64(-1.1e6), DD::ONE / 7.0];
+        let mut next = uniform(0.427);
         for n in [1, 4, 7, 8, 9, 15, 17, 48] {
-            let mut g: Vec<Vec4> = (0..n)
-                .map(|_| {
-                    let p = [3e7 * (2.0 * next() - 1.0), 3e7 * (2.0 * next() - 1.0), 3e7 * (2.0 * next() - 1.0)];
-                    [c[0] - 8e7 * next(), c[1] + p[0] / 3.0, c[2] + p[1] / 7.0, c[3] + p[2] / 11.0]
-                })
-                .collect();
-            if n >= 9 {
-                g[2] = c;
-                g[7][3] = DD::NAN;
-                g[8][0] = DD::from_f64(f64::INFINITY);
-            }
-            check(&c, &g);
+            check(&centre(), &satellites(n, &mut next));
         }
     }
 
@@ -288,27 +303,10 @@ mod tests {
     /// non-finite terms (a satellite at the centre, NaN and infinite events).
     #[test]
     fn at_has_the_scalar_codes_bits() {
-        let mut s = 0.613_f64;
-        let mut next = move || {
-            s = (s * 3.7 + 0.123).fract();
-            s
-        };
-        let c: Vec4 =
-            [DD::from_f64(6.8e13) + 1e-4 / 3.0, DD::from_f64(6.4e6) / 3.0, DD::from_f64(-1.1e6), DD::ONE / 7.0];
+        let mut next = uniform(0.613);
         let b = |v: f64| if v.is_nan() { f64::NAN.to_bits() } else { v.to_bits() };
         for k in [1, 3, 4, 5, 8, 9, 15, 17, 48] {
-            let mut g: Vec<Vec4> = (0..k)
-                .map(|_| {
-                    let p = [3e7 * (2.0 * next() - 1.0), 3e7 * (2.0 * next() - 1.0), 3e7 * (2.0 * next() - 1.0)];
-                    [c[0] - 8e7 * next(), c[1] + p[0] / 3.0, c[2] + p[1] / 7.0, c[3] + p[2] / 11.0]
-                })
-                .collect();
-            if k >= 9 {
-                g[2] = c;
-                g[5][3] = DD::NAN;
-                g[8][0] = DD::from_f64(f64::INFINITY);
-            }
-            let cen = Centre::new(c, &g);
+            let cen = Centre::new(centre(), &satellites(k, &mut next));
             for scale in [0.0, 1e-9, 1e-3, 1.0, 1e3, 1e7] {
                 let y: [f64; 4] = std::array::from_fn(|_| scale * (2.0 * next() - 1.0));
                 let (mut r, mut n) = (vec![0.0; k], vec![[0.0; 3]; k]);
