@@ -13,10 +13,11 @@
 //! Two factorisations of the N x 4 matrix M:
 //! - `bancroft`: faer's column-pivoted QR, which decides the rank
 //!   (`RANK_TOL`); the least squares' start when TX gives none;
-//! - `bancroft_fast`: nalgebra's Householder QR of M with its four columns
-//!   fixed at compile time, ~0.2 us for N = 15 against ~1 us for faer's,
-//!   whose set-up dominates at this size; the start for N > 4. Without
-//!   pivoting it gives no candidate when a diagonal entry of R falls below
+//! - `bancroft_fast`: an unpivoted Householder QR of M written out for its
+//!   four columns, ~3.1k instructions for N = 15 against ~4.9k for
+//!   nalgebra's generic `Dyn x 4` QR and more for faer's, whose set-up
+//!   dominates at this size; the start for N > 4. Without pivoting it
+//!   gives no candidate when a diagonal entry of R falls below
 //!   `FAST_RANK_TOL` of the largest (the caller then takes the other start).
 //!
 //! Either is backward stable: a candidate's error is ~kappa(M) eps |h|
@@ -28,7 +29,6 @@ use crate::dd::DD;
 use crate::spacetime::{differences_hi, is_finite, Vec4};
 use faer::prelude::*;
 use faer::Mat;
-use nalgebra::{Dyn, OMatrix, U2, U4};
 
 /// `bancroft_fast` gives no candidate when min |R_kk| <= this times max |R_kk|.
 pub const FAST_RANK_TOL: f64 = 1e-10;
@@ -115,27 +115,65 @@ pub fn bancroft(g: &[Vec4]) -> Vec<Vec4> {
     y.iter().map(|y| rows.event(y)).filter(is_finite).collect()
 }
 
-/// The candidates' offsets y from `rows.o` (x = o + y) by nalgebra's
-/// Householder QR (none when a diagonal entry of R is below
-/// `FAST_RANK_TOL` of the largest, or N < 4).
+/// The candidates' offsets y from `rows.o` (x = o + y) by Householder QR of
+/// [M | alpha 1] (none when a diagonal entry of R is below `FAST_RANK_TOL`
+/// of the largest, or N < 4).
+///
+/// Unpivoted Householder reflections applied to the two right-hand sides
+/// as they are made (Q is never formed), then back substitution on the 4 x
+/// 4 R: backward stable as any Householder QR. Written out because the
+/// generic route (nalgebra's `QR` of a `Dyn x 4` matrix, then `q_tr_mul`
+/// and the triangular solve) cost ~4.9k instructions for N = 15, ~7 % of
+/// an all-in-view user, this ~3.1k (docs/design.md).
 pub fn bancroft_fast(rows: &Rows) -> Vec<[f64; 4]> {
     if rows.h.len() < 4 {
         return vec![];
     }
-    let mb: Vec<([f64; 4], [f64; 2])> = rows.h.iter().map(row).collect();
-    let m = OMatrix::<f64, Dyn, U4>::from_fn(mb.len(), |a, k| mb[a].0[k]);
-    let mut rhs = OMatrix::<f64, Dyn, U2>::from_fn(mb.len(), |a, k| mb[a].1[k]);
-    let qr = m.qr();
-    let r = qr.r();
-    let diag = [0, 1, 2, 3].map(|k| r[(k, k)].abs());
-    let (lo, hi) = diag.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &d| (lo.min(d), hi.max(d)));
+    // row A: M's row, then the right-hand sides (alpha_A, 1)
+    let mut a: Vec<[f64; 6]> = rows
+        .h
+        .iter()
+        .map(|h| {
+            let (m, b) = row(h);
+            [m[0], m[1], m[2], m[3], b[0], b[1]]
+        })
+        .collect();
+    let mut diag = [0.0f64; 4];
+    for k in 0..4 {
+        // the reflection that maps column k below row k - 1 to (alpha, 0, ..): v = x - alpha e_1 with
+        // alpha = -sign(x_0) |x| (no cancellation in v_0), v^T v = -2 alpha v_0
+        let norm = a[k..].iter().fold(0.0f64, |s, r| s + r[k] * r[k]).sqrt();
+        let alpha = if a[k][k] >= 0.0 { -norm } else { norm };
+        #[allow(clippy::neg_cmp_op_on_partial_ord)] // a NaN column gives no candidate
+        if !(norm > 0.0) {
+            return vec![];
+        }
+        a[k][k] -= alpha; // column k below row k - 1 is v now
+        diag[k] = alpha;
+        let scale = -1.0 / (alpha * a[k][k]); // 2 / v^T v
+                                              // v . column j for every j at once (six lanes), applied to the columns right of k only
+        let mut dots = [0.0f64; 6];
+        for r in &a[k..] {
+            (0..6).for_each(|j| dots[j] += r[k] * r[j]);
+        }
+        let f: [f64; 6] = std::array::from_fn(|j| if j > k { dots[j] * scale } else { 0.0 });
+        for r in a[k..].iter_mut() {
+            let v = r[k];
+            (0..6).for_each(|j| r[j] -= f[j] * v);
+        }
+    }
+    let (lo, hi) = diag.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &d| (lo.min(d.abs()), hi.max(d.abs())));
     #[allow(clippy::neg_cmp_op_on_partial_ord)] // a NaN diagonal gives no candidate
     if !(lo > FAST_RANK_TOL * hi) {
         return vec![];
     }
-    qr.q_tr_mul(&mut rhs);
-    let Some(x) = r.fixed_view::<4, 4>(0, 0).solve_upper_triangular(&rhs.fixed_rows::<4>(0)) else {
-        return vec![];
-    };
-    candidates([0, 1, 2, 3].map(|k| x[(k, 0)]), [0, 1, 2, 3].map(|k| x[(k, 1)]))
+    // R x = (Q^T b)[..4] for both right-hand sides, R's diagonal the alphas
+    let mut x = [[0.0f64; 2]; 4];
+    for i in (0..4).rev() {
+        for c in 0..2 {
+            let s = (i + 1..4).fold(a[i][4 + c], |s, k| s - a[i][k] * x[k][c]);
+            x[i][c] = s / diag[i];
+        }
+    }
+    candidates(x.map(|r| r[0]), x.map(|r| r[1]))
 }

@@ -617,6 +617,20 @@ fn lsq_fill_is_independent_of_chunk_and_threads() {
     }
 }
 
+/// A random event x (t in 1e12..1e13 m, |x_k| <= `x_m`) and n emission
+/// events on its past cone at distances in `r_m` (`on_past_cone`).
+fn emissions_on_cone(rng: &mut Rng, x_m: f64, r_m: (f64, f64), n: usize) -> (Vec4, Vec<Vec4>) {
+    let x: Vec4 = [rng.uniform(1e12, 1e13), rng.uniform(-x_m, x_m), rng.uniform(-x_m, x_m), rng.uniform(-x_m, x_m)]
+        .map(DD::from_f64);
+    let mut g: Vec<Vec4> = Vec::new();
+    while g.len() < n {
+        let r = [0; 4].map(|_| rng.uniform(r_m.0, r_m.1));
+        g.extend(on_past_cone(&x, r, [rng.unit(), rng.unit(), rng.unit(), rng.unit()]));
+    }
+    g.truncate(n);
+    (x, g)
+}
+
 #[test]
 fn bancroft_start_solves_exact_configurations() {
     // oracle: the exact event of `on_past_cone` (N = 4..7 emissions); the
@@ -625,19 +639,7 @@ fn bancroft_start_solves_exact_configurations() {
     let mut rng = Rng(26);
     let (mut worst, mut worst_fast, mut given_up) = (0.0f64, 0.0f64, 0usize);
     for i in 0..2000 {
-        let x: Vec4 = [rng.uniform(1e12, 1e13), rng.uniform(-3e7, 3e7), rng.uniform(-3e7, 3e7), rng.uniform(-3e7, 3e7)]
-            .map(DD::from_f64);
-        let n = 4 + i % 4;
-        let mut g: Vec<Vec4> = Vec::new();
-        while g.len() < n {
-            let c = on_past_cone(
-                &x,
-                [0; 4].map(|_| rng.uniform(2e7, 3e7)),
-                [rng.unit(), rng.unit(), rng.unit(), rng.unit()],
-            );
-            g.extend(c);
-        }
-        g.truncate(n);
+        let (x, g) = emissions_on_cone(&mut rng, 3e7, (2e7, 3e7), 4 + i % 4);
         let cands = super::bancroft::bancroft(&g);
         let best = cands.iter().map(|c| max_component_err(c, &x)).fold(f64::INFINITY, f64::min);
         assert!(best <= 1.0, "config {i}: best candidate {best} m away ({} candidates)", cands.len());
@@ -652,6 +654,53 @@ fn bancroft_start_solves_exact_configurations() {
     }
     assert!(given_up < 20, "bancroft_fast gave no candidate for {given_up} of 2000 configurations");
     eprintln!("bancroft: worst start error {worst:e} m (fast: {worst_fast:e} m, none for {given_up})");
+}
+
+/// The candidates of `bancroft_fast`'s equations by nalgebra's Householder
+/// QR (its `QR`, `q_tr_mul`, triangular solve): the oracle of the written-out
+/// QR, which must agree with it.
+fn bancroft_by_nalgebra(rows: &super::bancroft::Rows) -> Vec<[f64; 4]> {
+    use nalgebra::{Dyn, OMatrix, U2, U4};
+    let lowered = |h: &[f64; 4]| [-h[0], h[1], h[2], h[3]];
+    let m = OMatrix::<f64, Dyn, U4>::from_fn(rows.h.len(), |a, k| lowered(&rows.h[a])[k]);
+    let eta = |h: &[f64; 4]| -h[0] * h[0] + h[1] * h[1] + h[2] * h[2] + h[3] * h[3];
+    let mut rhs =
+        OMatrix::<f64, Dyn, U2>::from_fn(rows.h.len(), |a, k| if k == 0 { eta(&rows.h[a]) / 2.0 } else { 1.0 });
+    let qr = m.qr();
+    let r = qr.r();
+    qr.q_tr_mul(&mut rhs);
+    let x = r.fixed_view::<4, 4>(0, 0).solve_upper_triangular(&rhs.fixed_rows::<4>(0)).unwrap();
+    let (p, q) = ([0, 1, 2, 3].map(|k| x[(k, 0)]), [0, 1, 2, 3].map(|k| x[(k, 1)]));
+    let (a, b, c) = (eta(&q), -q[0] * p[0] + q[1] * p[1] + q[2] * p[2] + q[3] * p[3] - 1.0, eta(&p));
+    let disc = b * b - a * c;
+    let lams = if disc < 0.0 { vec![-b / a] } else { vec![(-b - disc.sqrt()) / a, (-b + disc.sqrt()) / a] };
+    lams.iter().map(|l| std::array::from_fn(|k| p[k] + l * q[k])).collect()
+}
+
+#[test]
+fn bancroft_fast_agrees_with_nalgebras_householder_qr() {
+    // oracle: nalgebra's QR of the same N x 4 system (N = 5..40) on GNSS-like configurations around
+    // random events. Both are backward stable: the candidates agree to ~kappa(M) eps |h| (|h| ~ 3e7 m);
+    // 1e-4 m allowed (seen: 3.5e-7 m)
+    let mut rng = Rng(31);
+    let mut worst = 0.0f64;
+    for i in 0..2000 {
+        let n = 5 + i % 36;
+        let (_, g) = emissions_on_cone(&mut rng, 7e6, (2e7, 2.6e7), n);
+        let rows = super::bancroft::Rows::new(&g);
+        let ours = super::bancroft::bancroft_fast(&rows);
+        let oracle = bancroft_by_nalgebra(&rows);
+        assert!(!ours.is_empty(), "config {i}: no candidate");
+        for y in &ours {
+            let d = oracle
+                .iter()
+                .map(|o| (0..4).fold(0.0f64, |m, k| m.max((y[k] - o[k]).abs())))
+                .fold(f64::INFINITY, f64::min);
+            assert!(d <= 1e-4, "config {i} (N = {n}): candidate {d:e} m from nalgebra's");
+            worst = worst.max(d);
+        }
+    }
+    eprintln!("bancroft_fast vs nalgebra: worst {worst:e} m");
 }
 
 #[test]
