@@ -53,8 +53,8 @@ pub fn sub(a: &Vec4, b: &Vec4) -> Vec4 {
 pub fn differences_hi(events: &[Vec4], origin: &Vec4, out: &mut [[f64; 4]]) {
     debug_assert_eq!(events.len(), out.len(), "one output row per event");
     #[cfg(target_arch = "x86_64")]
-    if crate::dd::cpu::has_avx2_fma() {
-        // SAFETY: the CPU has AVX2 and FMA (checked just above).
+    if crate::dd::cpu::avx2_lanes() {
+        // SAFETY: the CPU has AVX2 and FMA (`avx2_lanes` checked it just above).
         return unsafe { differences_hi_avx2(events, origin, out) };
     }
     for (o, e) in out.iter_mut().zip(events) {

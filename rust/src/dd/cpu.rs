@@ -97,6 +97,14 @@ pub fn width() -> Width {
     }
 }
 
+/// Whether the four-lane AVX2 kernels may run: the CPU has AVX2 and FMA
+/// and SIMD is enabled (`RPS_RS_SIMD`, `set_simd`); the kernels that
+/// choose no width (the positions' Horner chains, the differences of
+/// events, max-j's scan) take this, the others `width`.
+pub fn avx2_lanes() -> bool {
+    simd_enabled() && has_avx2_fma()
+}
+
 use std::sync::atomic::{AtomicU8, Ordering};
 
 /// 0: unset (read RPS_RS_SIMD on first use), 1: enabled, 2: disabled.

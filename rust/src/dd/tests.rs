@@ -101,9 +101,13 @@ fn add_then_sub_is_identity_for_similar_magnitudes() {
 
 #[test]
 fn sqrt_squares_back() {
+    // relative 8 u^2, plus a few units of the smallest subnormal: near 1e-300 the low part of s * s
+    // (~1e-332) is subnormal, its spacing 2^-1074 (the product's rounding there differs between the
+    // FMA TwoProd of a -C target-cpu=native build and Dekker's)
+    let tiny = 4.0 * f64::from_bits(1);
     for &x in &[2.0, 3.0, 1e-300, 7.5e200, 0.1, 1.7e308, 5e-324] {
         let s = DD::from_f64(x).sqrt();
-        assert!(rel(s * s, DD::from_f64(x)) <= 8.0 * U2, "x = {x}");
+        assert!(abs_err(s * s, DD::from_f64(x)) <= 8.0 * U2 * x + tiny, "x = {x}");
     }
     for x in samples(2000, 5) {
         let s = x.sqrt();

@@ -21,8 +21,9 @@
 //!   `FAST_RANK_TOL` of the largest (the caller then takes the other start).
 //!
 //! Either is backward stable: a candidate's error is ~kappa(M) eps |h|
-//! (~1e-8 m for GNSS geometries), which the least squares' first steps
-//! remove.
+//! (at most 2.6e-3 m for `bancroft` and 2e-4 m for `bancroft_fast` over
+//! the random configurations of their test), which the least squares'
+//! first steps remove.
 
 use super::least_squares::RANK_TOL;
 use crate::dd::DD;

@@ -64,7 +64,7 @@
 //! - at most `MAX_ITER` steps, then NoConvergence.
 //!
 //! Start. With N > 4, Bancroft's closed form on all N equations in float64
-//! (`bancroft::bancroft_fast`, ~1e-8 m from its own solution, and already
+//! (`bancroft::bancroft_fast`, <= ~2e-4 m from its own solution, and already
 //! closer to the least-squares event than a 4-satellite root), the
 //! candidate with the smaller S when a float64 S tells them apart for
 //! sure, at a float64 centre (`Centre::coarse`: no double-double pass for

@@ -547,8 +547,8 @@ fn max_j_first_round(event: &Vec4, sats: &[Sat]) -> Option<[usize; 4]> {
     let thr = max_j_interval(screen_j(sats, seed_tuple(event, sats))).1;
     let mut cands: Vec<(f64, [usize; 4])> = Vec::new();
     #[cfg(target_arch = "x86_64")]
-    let thr = if crate::dd::cpu::has_avx2_fma() {
-        // SAFETY: the CPU has AVX2 (checked just above).
+    let thr = if crate::dd::cpu::avx2_lanes() {
+        // SAFETY: the CPU has AVX2 (`avx2_lanes` checked it just above).
         unsafe { scan_avx2(&soa, thr, &mut cands) }
     } else {
         scan(&soa, thr, &mut cands)

@@ -680,8 +680,8 @@ fn bancroft_by_nalgebra(rows: &super::bancroft::Rows) -> Vec<[f64; 4]> {
 #[test]
 fn bancroft_fast_agrees_with_nalgebras_householder_qr() {
     // oracle: nalgebra's QR of the same N x 4 system (N = 5..40) on GNSS-like configurations around
-    // random events. Both are backward stable: the candidates agree to ~kappa(M) eps |h| (|h| ~ 3e7 m);
-    // 1e-4 m allowed (seen: 3.5e-7 m)
+    // random events, the same number of candidates, each within 1e-11 of max(|y|, |h|) (|h| ~ 3e7 m:
+    // 3e-4 m for the root near the event; seen: 1.1e-14)
     let mut rng = Rng(31);
     let mut worst = 0.0f64;
     for i in 0..2000 {
@@ -691,16 +691,20 @@ fn bancroft_fast_agrees_with_nalgebras_householder_qr() {
         let ours = super::bancroft::bancroft_fast(&rows);
         let oracle = bancroft_by_nalgebra(&rows);
         assert!(!ours.is_empty(), "config {i}: no candidate");
+        assert_eq!(ours.len(), oracle.len(), "config {i} (N = {n}): candidates");
+        let size = rows.h.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
         for y in &ours {
             let d = oracle
                 .iter()
                 .map(|o| (0..4).fold(0.0f64, |m, k| m.max((y[k] - o[k]).abs())))
                 .fold(f64::INFINITY, f64::min);
-            assert!(d <= 1e-4, "config {i} (N = {n}): candidate {d:e} m from nalgebra's");
-            worst = worst.max(d);
+            // relative to the larger of |y| and |h|: the far root (~6e8 m) moves by ~1e-13 of itself
+            let scale = y.iter().fold(size, |m, v| m.max(v.abs()));
+            assert!(d <= 1e-11 * scale, "config {i} (N = {n}): candidate {d:e} m from nalgebra's (scale {scale:e} m)");
+            worst = worst.max(d / scale);
         }
     }
-    eprintln!("bancroft_fast vs nalgebra: worst {worst:e} m");
+    eprintln!("bancroft_fast vs nalgebra: worst {worst:e} of max(|y|, |h|)");
 }
 
 #[test]

@@ -172,8 +172,8 @@ impl SatPositions {
         let (a, geo, frac) = self.step_at(tau)?;
         let Some(theta) = frac.map(theta_of) else { return Some((a[0], geo)) };
         #[cfg(target_arch = "x86_64")]
-        if crate::dd::cpu::has_avx2_fma() {
-            // SAFETY: the CPU has AVX2 and FMA (checked just above).
+        if crate::dd::cpu::avx2_lanes() {
+            // SAFETY: the CPU has AVX2 and FMA (`avx2_lanes` checked it just above).
             if let Some(p) = unsafe { horner_avx2(a, &self.nodes, theta) } {
                 return Some((p, geo));
             }
@@ -235,8 +235,8 @@ pub struct Chain<'a> {
 /// division and Horner).
 pub fn eval_four(chains: &[Chain<'_>; 4]) -> [Row; 4] {
     #[cfg(target_arch = "x86_64")]
-    let lanes = if crate::dd::cpu::has_avx2_fma() {
-        // SAFETY: the CPU has AVX2 and FMA (checked just above).
+    let lanes = if crate::dd::cpu::avx2_lanes() {
+        // SAFETY: the CPU has AVX2 and FMA (`avx2_lanes` checked it just above).
         unsafe { horner_avx2_x4(chains) }
     } else {
         [None; 4]
