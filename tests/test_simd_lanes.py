@@ -1,4 +1,4 @@
-"""XT and TX in SIMD lanes against the scalar code, bit for bit.
+"""XT, TX and the in-view rules in SIMD lanes against the scalar code, bit for bit.
 
 Oracle: the scalar solves of the same build in the same process
 (``_core.set_simd(False)``, which ``RPS_RS_SIMD=0`` also selects at start-up).
@@ -6,7 +6,9 @@ The lanes (8 with AVX-512F, 4 with AVX2, both with FMA) must return exactly
 the scalar bits: proper times, evaluation counts, statuses and XT's points;
 TX's chosen events, both roots, admissibility and statuses; for any number
 of users (partial lane groups), users anywhere from the ground to beyond
-the orbits at any time, and odd inputs (non-finite, the Earth's centre).
+the orbits at any time, and odd inputs (non-finite, the Earth's centre);
+and every field of all-in-view, max-j and min-gdop on perturbed lines (the
+positions tables' lanes, the events' differences, max-j's scan).
 On a CPU without the lanes both runs are the scalar code (the test still
 runs, and says so in its skip-free assertion on ``simd_lanes``).
 """
@@ -95,3 +97,36 @@ def test_lane_width_follows_the_cpu_and_the_switch():
     code = "from rps_rs import _core; print(_core.simd_lanes())"
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "1"
+
+
+def test_in_view_rules_on_perturbed_lines_have_the_scalar_bits():
+    # the kernels the rules add beyond XT and TX: the positions tables' Horner chains in lanes (perturbed
+    # lines), the events' float64 differences (Bancroft's rows, DOPs), max-j's screening scan and the
+    # least squares' centre; oracle: the same calls with the scalar code only
+    import healpy as hp
+
+    from rps_rs import receiver_events, satellite_worldlines
+    from rps_rs.positioning.in_view import position_in_view
+    from rps_rs.receivers.timescales import utc_after
+    from rps_rs.receivers.visibility import VisibleFrom, elevation_screen
+
+    epoch, hours = "2018-12-13T17:00:00", 5.0
+    theta, phi = hp.pix2ang(4, np.arange(192))
+    rx = receiver_events(
+        90 - np.degrees(theta), np.degrees(phi), 0.0, utc=utc_after(epoch, hours * 3600.0), epoch=epoch
+    )
+    lines = satellite_worldlines("galileo-fs,gps-sps", epoch, "all", (hours * 3600.0 + 1.0) * 299_792_458.0)
+    for select in ("all-in-view", "max-j", "min-gdop"):
+        simd, scalar = _both(
+            lambda select=select: position_in_view(
+                rx.events_dd,
+                lines,
+                select=select,
+                visible_of=VisibleFrom(rx, 10.0),
+                candidates_of=elevation_screen(rx, 10.0),
+            )
+        )
+        assert np.all(simd.n_visible >= 4), select  # the rules ran for every receiver
+        for name in simd.__dataclass_fields__:
+            a, b = np.asarray(getattr(simd, name)), np.asarray(getattr(scalar, name))
+            assert _same_bits(a, b), f"{select}: {name}"
