@@ -70,12 +70,12 @@ impl Rows {
 }
 
 /// Row a of M (h_A lowered) and of the right-hand sides (alpha_A, 1).
-fn row(h: &[f64; 4]) -> ([f64; 4], [f64; 2]) {
+pub(super) fn row(h: &[f64; 4]) -> ([f64; 4], [f64; 2]) {
     ([-h[0], h[1], h[2], h[3]], [eta64(h, h) / 2.0, 1.0])
 }
 
 /// The finite offsets y = p + L q for the roots L of the quadratic.
-fn candidates(p: [f64; 4], q: [f64; 4]) -> Vec<[f64; 4]> {
+pub(super) fn candidates(p: [f64; 4], q: [f64; 4]) -> Vec<[f64; 4]> {
     let (a, b, c) = (eta64(&q, &q), eta64(&p, &q) - 1.0, eta64(&p, &p));
     let disc = b * b - a * c;
     let lams: Vec<f64> = if a == 0.0 {

@@ -153,7 +153,7 @@ mod x86 {
         let k = cen.d.len().min(cen.rho.len()).min(cen.r.len()).min(r.len()).min(n.len());
         let yy = y[1] * y[1] + y[2] * y[2] + y[3] * y[3];
         let [y0, y1, y2, y3] = y.map(|v| _mm256_set1_pd(v));
-        let (yyv, two, inf) = (_mm256_set1_pd(yy), _mm256_set1_pd(2.0), _mm256_set1_pd(f64::INFINITY));
+        let (yyv, two) = (_mm256_set1_pd(yy), _mm256_set1_pd(2.0));
         let mut a = 0;
         while a + 4 <= k {
             let (d, rc) = (&cen.d[a..a + 4], &cen.r[a..a + 4]);
@@ -164,16 +164,10 @@ mod x86 {
             let rw = _mm256_sqrt_pd(add(add(mul(w0, w0), mul(w1, w1)), mul(w2, w2)));
             let dy = add(mul(two, add(add(mul(d0, y1), mul(d1, y2)), mul(d2, y3))), yyv);
             let q = sub(y0, div(dy, add(rw, rho)));
-            // (r_A(c) + q).hi: `ops::add_f64` (two_sum, then fast_two_sum's sum), or
-            // `finish`'s plain r_A(c).hi + q where that sum is not finite
-            let rh = _mm256_setr_pd(rc[0].hi, rc[1].hi, rc[2].hi, rc[3].hi);
-            let rl = _mm256_setr_pd(rc[0].lo, rc[1].lo, rc[2].lo, rc[3].lo);
-            let s = add(rh, q);
-            let bb = sub(s, rh);
-            let e = add(sub(rh, sub(s, bb)), sub(q, bb));
-            let zh = add(s, add(rl, e));
-            let finite = _mm256_cmp_pd(_mm256_andnot_pd(_mm256_set1_pd(-0.0), zh), inf, _CMP_LT_OQ);
-            _mm256_storeu_pd(r.as_mut_ptr().add(a), _mm256_blendv_pd(s, zh, finite));
+            // (r_A(c) + q).hi by the lanes' `ops::add_f64`, its `finish` included
+            let rh = F4(_mm256_setr_pd(rc[0].hi, rc[1].hi, rc[2].hi, rc[3].hi));
+            let rl = F4(_mm256_setr_pd(rc[0].lo, rc[1].lo, rc[2].lo, rc[3].lo));
+            _mm256_storeu_pd(r.as_mut_ptr().add(a), DL { hi: rh, lo: rl }.add_f64(F4(q)).hi.0);
             let (mut u0, mut u1, mut u2) = ([0.0; 4], [0.0; 4], [0.0; 4]);
             _mm256_storeu_pd(u0.as_mut_ptr(), div(w0, rw));
             _mm256_storeu_pd(u1.as_mut_ptr(), div(w1, rw));

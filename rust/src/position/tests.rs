@@ -656,25 +656,21 @@ fn bancroft_start_solves_exact_configurations() {
     eprintln!("bancroft: worst start error {worst:e} m (fast: {worst_fast:e} m, none for {given_up})");
 }
 
-/// The candidates of `bancroft_fast`'s equations by nalgebra's Householder
-/// QR (its `QR`, `q_tr_mul`, triangular solve): the oracle of the written-out
-/// QR, which must agree with it.
+/// The candidates of `bancroft_fast`'s equations (its rows and its
+/// quadratic, `bancroft::row` and `bancroft::candidates`) with nalgebra's
+/// Householder QR (its `QR`, `q_tr_mul`, triangular solve) in place of the
+/// written-out one: the oracle of that QR, which must agree with it.
 fn bancroft_by_nalgebra(rows: &super::bancroft::Rows) -> Vec<[f64; 4]> {
+    use super::bancroft::{candidates, row};
     use nalgebra::{Dyn, OMatrix, U2, U4};
-    let lowered = |h: &[f64; 4]| [-h[0], h[1], h[2], h[3]];
-    let m = OMatrix::<f64, Dyn, U4>::from_fn(rows.h.len(), |a, k| lowered(&rows.h[a])[k]);
-    let eta = |h: &[f64; 4]| -h[0] * h[0] + h[1] * h[1] + h[2] * h[2] + h[3] * h[3];
-    let mut rhs =
-        OMatrix::<f64, Dyn, U2>::from_fn(rows.h.len(), |a, k| if k == 0 { eta(&rows.h[a]) / 2.0 } else { 1.0 });
+    let mb: Vec<([f64; 4], [f64; 2])> = rows.h.iter().map(row).collect();
+    let m = OMatrix::<f64, Dyn, U4>::from_fn(mb.len(), |a, k| mb[a].0[k]);
+    let mut rhs = OMatrix::<f64, Dyn, U2>::from_fn(mb.len(), |a, k| mb[a].1[k]);
     let qr = m.qr();
     let r = qr.r();
     qr.q_tr_mul(&mut rhs);
     let x = r.fixed_view::<4, 4>(0, 0).solve_upper_triangular(&rhs.fixed_rows::<4>(0)).unwrap();
-    let (p, q) = ([0, 1, 2, 3].map(|k| x[(k, 0)]), [0, 1, 2, 3].map(|k| x[(k, 1)]));
-    let (a, b, c) = (eta(&q), -q[0] * p[0] + q[1] * p[1] + q[2] * p[2] + q[3] * p[3] - 1.0, eta(&p));
-    let disc = b * b - a * c;
-    let lams = if disc < 0.0 { vec![-b / a] } else { vec![(-b - disc.sqrt()) / a, (-b + disc.sqrt()) / a] };
-    lams.iter().map(|l| std::array::from_fn(|k| p[k] + l * q[k])).collect()
+    candidates([0, 1, 2, 3].map(|k| x[(k, 0)]), [0, 1, 2, 3].map(|k| x[(k, 1)]))
 }
 
 #[test]
